@@ -1,0 +1,208 @@
+// taxidyn command line: run, modes, static, check. Data on stdout, logs on stderr.
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include "taxidyn/common/error.hpp"
+#include "taxidyn/common/format.hpp"
+#include "taxidyn/config/config.hpp"
+#include "taxidyn/run/simulation.hpp"
+#include "taxidyn/stream/sink.hpp"
+#include "taxidyn/stream/summary.hpp"
+
+namespace {
+
+using namespace taxidyn;
+
+struct Options {
+  std::string config;
+  std::string output = "-";
+  std::string summary;
+  std::vector<std::string> sets;
+  bool quiet = false;
+};
+
+// Percent of simulated time and ETA on stderr, only when it is a terminal.
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled && ::isatty(2)) {}
+  void operator()(double t, double duration) {
+    if (!enabled_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < std::chrono::milliseconds(100) && t < duration) return;
+    last_ = now;
+    const double frac = duration > 0 ? t / duration : 1.0;
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    const double eta = frac > 0 ? elapsed * (1.0 - frac) / frac : 0.0;
+    std::fprintf(stderr, "\r%5.1f%%  t = %.3f  ETA %.1f s   ", 100.0 * frac, t, eta);
+    shown_ = true;
+  }
+  ~ProgressBar() {
+    if (shown_) std::fputc('\n', stderr);
+  }
+
+ private:
+  bool enabled_;
+  bool shown_ = false;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last_{};
+};
+
+void writeTextFile(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream f(tmp, std::ios::binary);
+    f << text;
+    f.close();
+    if (!f) {
+      std::remove(tmp.c_str());
+      throw IoError(path + ": write failed");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw IoError(path + ": cannot rename the completed file");
+  }
+}
+
+std::string factsJson(const config::RunConfig& cfg, const run::RunStats& st) {
+  std::string f;
+  auto num = [&](const char* k, double v) { f += std::string("  \"") + k + "\": " + shortest(v) + ",\n"; };
+  f += "  \"complete\": true,\n";
+  f += "  \"config\": \"" + cfg.file + "\",\n";
+  f += std::string("  \"method\": \"") + config::methodName(cfg.analysis.method) + "\",\n";
+  num("th_modes", cfg.analysis.th_modes);
+  num("dt", cfg.analysis.dt);
+  num("output_dt", cfg.analysis.output_dt);
+  num("duration", cfg.motion.duration);
+  num("steps", static_cast<double>(st.steps));
+  num("output_rows", static_cast<double>(st.output_rows));
+  num("rhs_evaluations", static_cast<double>(st.rhs_evaluations));
+  num("split_steps", static_cast<double>(st.split_steps));
+  num("wall_seconds", st.wall_seconds);
+  f += "  \"peak_rss_bytes\": " + std::to_string(st.peak_rss_bytes);
+  return f;
+}
+
+int cmdRun(const Options& o) {
+  const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
+  const run::Model model = run::buildModel(cfg);
+  run::Simulation sim(model);
+  spdlog::info("{}: {} with {} modes, dt = {}, {} steps, {} channels", cfg.file,
+               config::methodName(cfg.analysis.method), cfg.analysis.th_modes,
+               shortest(cfg.analysis.dt), sim.totalSteps(), sim.channelNames().size());
+  stream::CsvSink csv(o.output);
+  stream::Summary summary(sim.channelNames(), sim.staticValues());
+  run::RunStats st;
+  {
+    ProgressBar bar(!o.quiet);
+    st = sim.run({&csv}, &summary, [&](double t, double d) { bar(t, d); });
+  }
+  if (!o.summary.empty()) writeTextFile(o.summary, summary.json(factsJson(cfg, st)));
+  spdlog::info("done: {} steps in {:.3f} s, peak RSS {:.1f} MB", st.steps, st.wall_seconds,
+               st.peak_rss_bytes / 1048576.0);
+  return kExitOk;
+}
+
+int cmdModes(const Options& o) {
+  const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
+  const structure::ModalModel m = structure::buildModalModel(structure::Beam(cfg.beam));
+  std::string out = "index,kind,frequency_hz,generalized_mass\n";
+  for (int j = 0; j < m.modes(); ++j) {
+    out += std::to_string(j + 1) + "," + structure::modeKindName(m.kind[j]) + ",";
+    appendShortest(out, m.omega(j) / (2.0 * M_PI));
+    out += ",";
+    appendShortest(out, m.gen_mass(j));
+    out += "\n";
+  }
+  std::fwrite(out.data(), 1, out.size(), stdout);
+  return kExitOk;
+}
+
+int cmdStatic(const Options& o) {
+  const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
+  const run::Model model = run::buildModel(cfg);
+  run::Simulation sim(model);
+  std::string out = "gear,load,stroke,tire_deflection\n";
+  for (size_t g = 0; g < cfg.gears.size(); ++g) {
+    const auto& gs = model.statics.gears[g];
+    out += cfg.gears[g].name + "," + shortest(gs.load) + "," + shortest(gs.stroke) + "," +
+           shortest(gs.tire_deflection) + "\n";
+  }
+  out += "\nchannel,static\n";
+  for (size_t c = 0; c < sim.channelNames().size(); ++c) {
+    out += sim.channelNames()[c] + "," + shortest(sim.staticValues()[c]) + "\n";
+  }
+  std::fwrite(out.data(), 1, out.size(), stdout);
+  return kExitOk;
+}
+
+int cmdCheck(const Options& o) {
+  const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
+  const run::Model model = run::buildModel(cfg);
+  run::Simulation sim(model);
+  spdlog::info("{}: valid; {} gears, {} channels, {} steps", cfg.file, cfg.gears.size(),
+               sim.channelNames().size(), sim.totalSteps());
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  auto logger = spdlog::stderr_color_mt("taxidyn");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("taxidyn: %^%l%$: %v");
+
+  CLI::App app{"taxidyn: transient loads of an elastic vehicle taxiing over an irregular runway"};
+  app.require_subcommand(1);
+  Options o;
+  auto addCommon = [&](CLI::App* c) {
+    c->add_option("config", o.config, "TOML config file")->required();
+    c->add_option("--set", o.sets, "override a scalar key: KEY=VALUE (dotted path)");
+    c->add_flag("-q,--quiet", o.quiet, "no progress and no info logs");
+  };
+  CLI::App* run = app.add_subcommand("run", "run the analysis and stream the load history as CSV");
+  addCommon(run);
+  run->add_option("-o,--output", o.output, "CSV output file, - for stdout (default -)");
+  run->add_option("--summary", o.summary, "JSON summary file: peaks with times, static values, run facts");
+  CLI::App* modes = app.add_subcommand("modes", "list the modes: index, kind, frequency [Hz], generalized mass");
+  addCommon(modes);
+  CLI::App* stat = app.add_subcommand("static", "static equilibrium: gear loads, strokes, tire deflections, channel values");
+  addCommon(stat);
+  CLI::App* check = app.add_subcommand("check", "validate a config and build its model");
+  addCommon(check);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitUsage;
+  }
+  if (o.quiet) spdlog::set_level(spdlog::level::warn);
+
+  try {
+    if (run->parsed()) return cmdRun(o);
+    if (modes->parsed()) return cmdModes(o);
+    if (stat->parsed()) return cmdStatic(o);
+    if (check->parsed()) return cmdCheck(o);
+  } catch (const ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return kExitConfig;
+  } catch (const NumericalError& e) {
+    spdlog::error("{}", e.what());
+    return kExitNumerical;
+  } catch (const IoError& e) {
+    spdlog::error("{}", e.what());
+    return kExitIo;
+  } catch (const std::exception& e) {
+    spdlog::error("internal error: {}", e.what());
+    return kExitIo;
+  }
+  return kExitUsage;
+}

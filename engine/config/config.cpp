@@ -1,0 +1,346 @@
+#include "taxidyn/config/config.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <tuple>
+
+#include <toml++/toml.h>
+
+#include "overrides.hpp"
+#include "table_reader.hpp"
+#include "taxidyn/common/error.hpp"
+#include "taxidyn/common/format.hpp"
+
+namespace taxidyn::config {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// Rules of the real-valued keys, by the quantity they carry.
+constexpr Quantity kPositiveLength{Sign::Positive, "length"};
+constexpr Quantity kLengthAtLeast0{Sign::NonNegative, "length"};
+constexpr Quantity kPosition{Sign::Any, "length"};
+constexpr Quantity kHeight{Sign::Any, "length"};
+constexpr Quantity kPositiveTime{Sign::Positive, "time"};
+
+constexpr const char* kNameRule =
+    "a name of letters, digits and '_', not starting with a digit (it becomes a channel prefix)";
+
+// A node given as `node` (1-based) or `x`: 0-based index and the key it came from.
+struct NodeRef {
+  int node;
+  std::string key;
+};
+
+// A derived value for a hint, rounded so that 9·0.00025 reads 0.00225.
+std::string roundedText(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.12g", v);
+  return buf;
+}
+
+std::string nodePositionText(const structure::BeamParams& beam, int k) {
+  return roundedText(beam.length * k / beam.elements) + " (node " + std::to_string(k + 1) + ")";
+}
+
+// x must be a node position x_k = length·k/elements (0-based k) within 1e-9·length.
+int nodeAtX(TableReader& r, const structure::BeamParams& beam) {
+  const double x = r.real("x", kPosition);
+  const double le = beam.length / beam.elements;
+  const double k = std::round(x / le);
+  if (k >= 0 && k <= beam.elements &&
+      std::abs(x - beam.length * k / beam.elements) <= 1e-9 * beam.length)
+    return static_cast<int>(k);
+  // Name the node positions on either side (or the end nearest an x off the beam).
+  const int lo = static_cast<int>(std::clamp(std::floor(x / le), 0.0, double(beam.elements)));
+  const int hi = static_cast<int>(std::clamp(std::ceil(x / le), 0.0, double(beam.elements)));
+  std::string expected = "a node position between 0 and " + shortest(beam.length) +
+                         ", a multiple of " + roundedText(le) + " [length]; nearest ";
+  expected += lo == hi ? "is " + nodePositionText(beam, lo)
+                       : "are " + nodePositionText(beam, lo) + " and " + nodePositionText(beam, hi);
+  r.fail("x", r.seen("x", x), expected);
+}
+
+NodeRef readNode(TableReader& r, const structure::BeamParams& beam) {
+  const int nodes = beam.elements + 1;
+  const bool by_node = r.has("node");
+  const bool by_x = r.has("x");
+  if (by_node && by_x) r.fail("", "both node and x", "exactly one of node or x");
+  if (by_x) return {nodeAtX(r, beam), "x"};
+  if (!by_node)
+    r.missing("node", "a node number, an integer 1.." + std::to_string(nodes) + " (or x, a node position [length])");
+  return {r.integer("node", 1, nodes, "a node number") - 1, "node"};
+}
+
+// Calls read(name, table) for every named subtable of `group` ([gear.<name>] …).
+template <class Read>
+void forEachNamed(TableReader& group, std::string_view what, Read read) {
+  for (const std::string& name : group.keys()) {
+    if (!isIdentifier(name)) group.fail(name, "the name '" + name + "'", kNameRule);
+    TableReader item = group.table(name, what);
+    read(name, item);
+    item.finish();
+  }
+  group.finish();
+}
+
+structure::BeamParams readStructure(TableReader& root) {
+  structure::BeamParams b;
+  b.gravity = root.real("gravity", {Sign::Positive, "length/time^2"});
+  TableReader r = root.table("structure", "a table [structure]");
+  b.elements = r.integer("elements", 1, 5000, "a number of beam elements");
+  b.length = r.real("length", kPositiveLength);
+  b.weight = r.real("weight", {Sign::Positive, "force"});
+  b.ei = r.real("ei", {Sign::Positive, "force*length^2"});
+  b.damping = r.real("damping", {Sign::NonNegative, ""}, b.damping);
+  if (b.damping >= 1) r.fail("damping", r.seen("damping", b.damping), "a damping ratio 0 <= zeta < 1");
+  r.finish();
+  return b;
+}
+
+gear::GearParams readGear(TableReader& r, const std::string& name, int node) {
+  gear::GearParams g;
+  g.name = name;
+  g.node = node;
+  g.unsprung_weight = r.real("unsprung_weight", {Sign::Positive, "force"});
+  g.tire_stiffness = r.real("tire_stiffness", {Sign::Positive, "force/length"});
+  g.tire_damping = r.real("tire_damping", {Sign::NonNegative, "force*time/length"});
+  g.piston_area = r.real("piston_area", {Sign::Positive, "length^2"});
+  g.air_volume = r.real("air_volume", {Sign::Positive, "length^3"});
+  g.air_pressure = r.real("air_pressure", {Sign::Positive, "force/length^2"});
+  g.polytropic = r.real("polytropic_exponent", {Sign::Positive, ""});
+  g.stroke_max = r.real("stroke", kPositiveLength);
+  g.orifice_compression = r.real("orifice_compression", {Sign::NonNegative, "force*time^2/length^2"});
+  g.orifice_extension = r.real("orifice_extension", {Sign::NonNegative, "force*time^2/length^2"});
+  g.friction = r.real("friction", {Sign::NonNegative, "force"});
+  g.friction_speed = r.real("friction_speed", {Sign::Positive, "length/time"});
+  g.stop_stiffness = r.real("stop_stiffness", {Sign::Positive, "force/length"});
+  return g;
+}
+
+std::vector<gear::GearParams> readGears(TableReader& root, const structure::BeamParams& beam) {
+  TableReader group = root.table("gear", "a table of gears, [gear.<name>]");
+  if (group.keys().empty()) root.fail("gear", "an empty table", "at least one [gear.<name>] table");
+  std::vector<gear::GearParams> gears;
+  std::map<int, std::string> owner;  // node → gear attached there
+  forEachNamed(group, "a table [gear.<name>] of gear parameters", [&](const std::string& name, TableReader& r) {
+    const NodeRef at = readNode(r, beam);
+    if (auto it = owner.find(at.node); it != owner.end())
+      r.fail(at.key, r.seen(at.key, 0),
+             "a node free of other gears (gear." + it->second + " is at node " + std::to_string(at.node + 1) + ")");
+    owner[at.node] = name;
+    gears.push_back(readGear(r, name, at.node));
+  });
+  // Fore to aft: the order of the gear channels.
+  std::sort(gears.begin(), gears.end(), [](const auto& a, const auto& b) { return a.node < b.node; });
+  return gears;
+}
+
+runway::TabulatedParams readTable(TableReader& r, const fs::path& dir) {
+  const std::string file = r.text("file");
+  if (file.empty()) r.fail("file", "\"\"", "the path of a CSV file");
+  // Relative paths are relative to the config, so a config and its data move together.
+  const fs::path p(file);
+  runway::TabulatedParams t = runway::readProfileCsv((p.is_absolute() ? p : dir / p).string());
+  t.scale = r.real("scale", {Sign::Any, ""}, 1.0);
+  t.offset = r.real("offset", kPosition, 0.0);
+  return t;
+}
+
+runway::FeatureParams readFeature(TableReader& r, const fs::path& dir) {
+  enum Type { kAm2, kRamp, kStep, kCosine, kTable };
+  switch (r.choice("type", {"am2", "ramp", "step", "cosine", "table"})) {
+    case kAm2: {
+      runway::Am2MatParams p;
+      p.start = r.real("start", kPosition);
+      p.length = r.real("length", kPositiveLength);
+      p.ramp = r.real("ramp", kPositiveLength);
+      if (2 * p.ramp > p.length)
+        r.fail("ramp", r.seen("ramp", p.ramp), "at most half the length, " + shortest(p.length / 2) + " [length]");
+      p.height = r.real("height", kHeight);
+      return p;
+    }
+    case kRamp:
+      return runway::RampParams{r.real("start", kPosition), r.real("length", kLengthAtLeast0),
+                                r.real("height", kHeight)};
+    case kStep:
+      return runway::RampParams{r.real("start", kPosition), 0.0, r.real("height", kHeight)};
+    case kCosine:
+      return runway::CosineBumpParams{r.real("start", kPosition), r.real("length", kPositiveLength),
+                                      r.real("height", kHeight)};
+    default:
+      return readTable(r, dir);
+  }
+}
+
+std::vector<runway::NamedFeature> readRunway(TableReader& root, const fs::path& dir) {
+  std::vector<runway::NamedFeature> features;
+  TableReader group = root.optionalTable("runway", "a table of runway features, [runway.<name>]");
+  forEachNamed(group, "a table [runway.<name>] of a runway feature", [&](const std::string& name, TableReader& r) {
+    features.push_back({name, readFeature(r, dir)});
+  });
+  return features;
+}
+
+timehist::MotionParams readMotion(TableReader& root) {
+  TableReader r = root.table("motion", "a table [motion]");
+  timehist::MotionParams m;
+  m.speed = r.real("speed", {Sign::Positive, "length/time"});
+  m.duration = r.real("duration", kPositiveTime);
+  m.start = r.real("start", kPosition, m.start);
+  r.finish();
+  return m;
+}
+
+// output_dt must be a whole multiple of dt: r = output_dt/dt, |r − round(r)| ≤ 1e-9·r.
+int outputStride(TableReader& r, double dt, double output_dt) {
+  const double ratio = output_dt / dt;
+  const double whole = std::round(ratio);
+  if (std::abs(ratio - whole) > 1e-9 * ratio) {
+    r.fail("output_dt", r.seen("output_dt", output_dt),
+           "a whole multiple of dt = " + shortest(dt) + " [time]; nearest are " +
+               roundedText(std::floor(ratio) * dt) + " and " + roundedText(std::ceil(ratio) * dt));
+  }
+  if (whole > kNoLimit)
+    r.fail("output_dt", r.seen("output_dt", output_dt), "at most " + std::to_string(kNoLimit) + " times dt");
+  return static_cast<int>(whole);
+}
+
+AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam,
+                            const timehist::MotionParams& motion) {
+  AnalysisParams a;
+  TableReader r = root.optionalTable("analysis", "a table [analysis]");
+  const std::vector<std::string_view> methods{methodName(Method::TimeHistory), methodName(Method::Hybrid)};
+  a.method = static_cast<Method>(r.choice("method", methods, static_cast<std::size_t>(a.method)));
+  const int dofs = 2 * (beam.elements + 1);
+  a.th_modes = r.integer("th_modes", 2, dofs, "a mode count", a.th_modes);
+  a.fd_modes = r.integer("fd_modes", 2, dofs, "a mode count", a.fd_modes);
+  a.dt = r.real("dt", kPositiveTime, a.dt);
+  if (a.dt > motion.duration)
+    r.fail("dt", r.seen("dt", a.dt), "at most motion.duration = " + shortest(motion.duration) + " [time]");
+  a.output_dt = r.real("output_dt", kPositiveTime, a.output_dt);
+  if (a.output_dt < a.dt)
+    r.fail("output_dt", r.seen("output_dt", a.output_dt), "at least dt = " + shortest(a.dt) + " [time]");
+  a.output_stride = outputStride(r, a.dt, a.output_dt);
+  a.window = r.integer("window", 16, kNoLimit, "a window length in samples", a.window);
+  r.finish();
+  return a;
+}
+
+std::vector<loads::CutParams> readCuts(TableReader& root, const structure::BeamParams& beam) {
+  std::vector<loads::CutParams> cuts;
+  TableReader group = root.optionalTable("cut", "a table of cuts, [cut.<name>]");
+  forEachNamed(group, "a table [cut.<name>] with node or x, side and load", [&](const std::string& name, TableReader& r) {
+    loads::CutParams c;
+    c.name = name;
+    c.node = readNode(r, beam).node;
+    c.side = static_cast<loads::CutSide>(r.choice("side", {"fore", "aft"}));
+    c.load = static_cast<loads::CutLoad>(r.choice("load", {"shear", "moment"}));
+    // A cut must have structure on both sides.
+    if (c.side == loads::CutSide::Fore && c.node == 0)
+      r.fail("side", "\"fore\" at node 1", "\"aft\": there is no structure fore of node 1");
+    if (c.side == loads::CutSide::Aft && c.node == beam.elements)
+      r.fail("side", "\"aft\" at node " + std::to_string(c.node + 1),
+             "\"fore\": there is no structure aft of the last node");
+    cuts.push_back(c);
+  });
+  // By node, fore before aft, then name: the order of the cut channels.
+  std::sort(cuts.begin(), cuts.end(), [](const auto& a, const auto& b) {
+    return std::tie(a.node, a.side, a.name) < std::tie(b.node, b.side, b.name);
+  });
+  return cuts;
+}
+
+// Node lists: 1-based in the config, 0-based and ascending in the parameters.
+std::vector<int> readNodes(TableReader& r, std::string_view key, int nodes) {
+  std::vector<int> out = r.integers(key, 1, nodes, "a node number", {});
+  for (int& n : out) --n;
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+loads::OutputParams readOutput(TableReader& root, const structure::BeamParams& beam) {
+  loads::OutputParams o;
+  TableReader r = root.optionalTable("output", "a table [output]");
+  // Options come from the channel definitions so that the names live in one place.
+  std::vector<std::string_view> quantities;
+  for (auto q : {loads::GearQuantity::StrutForce, loads::GearQuantity::TireForce, loads::GearQuantity::Stroke,
+                 loads::GearQuantity::StrokeRate})
+    quantities.push_back(loads::gearQuantityName(q));
+  const std::vector<std::string_view> recoveries{loads::recoveryName(loads::Recovery::ModeDisplacement),
+                                                 loads::recoveryName(loads::Recovery::ForceSummation)};
+  auto gq = r.choices("gear_channels", quantities, {0, 1, 2});
+  auto rec = r.choices("recovery", recoveries, {0, 1});
+  // Channels come out in the enum order whatever order the config lists them in.
+  std::sort(gq.begin(), gq.end());
+  std::sort(rec.begin(), rec.end());
+  o.gear_channels.clear();
+  for (auto i : gq) o.gear_channels.push_back(static_cast<loads::GearQuantity>(i));
+  o.recovery.clear();
+  for (auto i : rec) o.recovery.push_back(static_cast<loads::Recovery>(i));
+  o.displacement_nodes = readNodes(r, "displacement_nodes", beam.elements + 1);
+  o.acceleration_nodes = readNodes(r, "acceleration_nodes", beam.elements + 1);
+  r.finish();
+  return o;
+}
+
+RunConfig validate(const toml::table& table, const Source& source) {
+  TableReader root(table, "", source);
+  RunConfig c;
+  c.file = source.file;
+  // Structure first: node ranges and mode counts depend on it.
+  c.beam = readStructure(root);
+  c.gears = readGears(root, c.beam);
+  c.runway = readRunway(root, fs::path(source.file).parent_path());
+  c.motion = readMotion(root);
+  c.analysis = readAnalysis(root, c.beam, c.motion);
+  c.cuts = readCuts(root, c.beam);
+  c.output = readOutput(root, c.beam);
+  root.finish();
+  return c;
+}
+
+std::string readFile(const std::string& path) {
+  // An ifstream opens a directory without complaint on POSIX: refuse it first.
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw ConfigError(path, "", "cannot read: it is a directory");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path, "", std::string("cannot read: ") + std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw ConfigError(path, "", std::string("cannot read: ") + std::strerror(errno));
+  return text.str();
+}
+
+}  // namespace
+
+const char* methodName(Method m) { return m == Method::Hybrid ? "hybrid" : "time-history"; }
+
+RunConfig parseConfig(const std::string& toml_text, const std::string& name,
+                      const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, std::string_view(name));
+  } catch (const toml::parse_error& e) {
+    const auto& at = e.source().begin;
+    throw ConfigError(name, "line " + std::to_string(at.line) + ", column " + std::to_string(at.column),
+                      std::string(e.description()));
+  }
+  Source source{name, {}};
+  applyOverrides(root, overrides, source);
+  return validate(root, source);
+}
+
+RunConfig loadConfig(const std::string& path, const std::vector<std::string>& overrides) {
+  return parseConfig(readFile(path), path, overrides);
+}
+
+}  // namespace taxidyn::config

@@ -1,0 +1,91 @@
+#include "overrides.hpp"
+
+#include <string_view>
+
+#include "taxidyn/common/error.hpp"
+
+namespace taxidyn::config {
+
+namespace {
+
+constexpr const char* kSet = "--set";
+
+std::string_view trim(std::string_view s) {
+  const auto first = s.find_first_not_of(" \t");
+  if (first == std::string_view::npos) return {};
+  return s.substr(first, s.find_last_not_of(" \t") - first + 1);
+}
+
+// The dotted key split into its parts; empty if any part is empty.
+std::vector<std::string> splitKey(std::string_view key) {
+  std::vector<std::string> parts;
+  for (std::size_t from = 0;;) {
+    const auto dot = key.find('.', from);
+    const std::string_view part = trim(key.substr(from, dot == std::string_view::npos ? dot : dot - from));
+    if (part.empty()) return {};
+    parts.emplace_back(part);
+    if (dot == std::string_view::npos) return parts;
+    from = dot + 1;
+  }
+}
+
+// VALUE as TOML ("v = VALUE"); text that is not one TOML value is a bare string.
+toml::table parseValue(std::string_view text) {
+  try {
+    toml::table t = toml::parse("v = " + std::string(text), std::string_view(kSet));
+    if (t.size() == 1 && t.contains("v")) return t;
+  } catch (const toml::parse_error&) {
+    // not TOML: fall through to the bare string
+  }
+  toml::table t;
+  t.insert("v", std::string(trim(text)));
+  return t;
+}
+
+// The table that will hold the last key part, creating missing ones on the way.
+toml::table& parentTable(toml::table& root, const std::vector<std::string>& parts,
+                         const std::string& override_text, Source& source) {
+  toml::table* t = &root;
+  std::string path;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    path = joinKey(path, parts[i]);
+    if (!t->contains(parts[i])) {
+      t->insert(parts[i], toml::table{});
+      source.notes[path] = " (table created by --set " + override_text + ")";
+    }
+    toml::node* n = t->get(parts[i]);
+    if (!n->is_table())
+      throw ConfigError(kSet, override_text, path + " is " + describe(*n) + ", not a table; expected KEY=VALUE with KEY inside a table");
+    t = n->as_table();
+  }
+  return *t;
+}
+
+}  // namespace
+
+void applyOverrides(toml::table& root, const std::vector<std::string>& overrides, Source& source) {
+  for (const std::string& s : overrides) {
+    // Split at the first '=': TOML values may contain '=' themselves (strings).
+    const auto eq = s.find('=');
+    const std::vector<std::string> parts =
+        eq == std::string::npos ? std::vector<std::string>{} : splitKey(std::string_view(s).substr(0, eq));
+    if (parts.empty()) throw ConfigError(kSet, s, "expected KEY=VALUE");
+
+    toml::table value = parseValue(std::string_view(s).substr(eq + 1));
+    const toml::node& v = *value.get("v");
+    if (v.is_table()) throw ConfigError(kSet, s, "got a table; expected a scalar or array VALUE");
+
+    toml::table& parent = parentTable(root, parts, s, source);
+    const std::string path = [&] {
+      std::string p;
+      for (const std::string& part : parts) p = joinKey(p, part);
+      return p;
+    }();
+    if (const toml::node* old = parent.get(parts.back()); old && old->is_table())
+      throw ConfigError(kSet, s, path + " is a table; expected KEY to name a value inside it");
+    parent.insert_or_assign(parts.back(), v);
+    source.notes[path] = " (set on the command line)";
+  }
+}
+
+}  // namespace taxidyn::config

@@ -1,0 +1,19 @@
+#pragma once
+// Command-line overrides of config keys ("dotted.key.path=VALUE"), internal to the
+// config stage.
+#include <string>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "table_reader.hpp"
+
+namespace taxidyn::config {
+
+// Applies each override to `root` in order, creating missing tables, and notes every
+// key it set (and every table it created) in `source` so that validation errors say
+// where the value came from. VALUE is read as a TOML value, else as a bare string.
+// Throws ConfigError("--set", override, ...) for a malformed override.
+void applyOverrides(toml::table& root, const std::vector<std::string>& overrides, Source& source);
+
+}  // namespace taxidyn::config

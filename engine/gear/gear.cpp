@@ -1,0 +1,78 @@
+#include "taxidyn/gear/gear.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "taxidyn/common/error.hpp"
+#include "taxidyn/common/format.hpp"
+
+namespace taxidyn::gear {
+
+bool airExhausted(const GearParams& g, double s) {
+  return !(g.piston_area * s < g.air_volume);  // also true for NaN
+}
+
+double airForce(const GearParams& g, double s) {
+  const double f0 = g.air_pressure * g.piston_area;
+  if (s < 0.0) return f0;  // extended past the top: the gas stays at P_0
+  return f0 * std::pow(g.air_volume / (g.air_volume - g.piston_area * s), g.polytropic);
+}
+
+double hydraulicForce(const GearParams& g, double sdot) {
+  const double c = sdot >= 0.0 ? g.orifice_compression : g.orifice_extension;
+  return c * sdot * std::abs(sdot);
+}
+
+double frictionForce(const GearParams& g, double sdot) {
+  return g.friction * std::tanh(sdot / g.friction_speed);
+}
+
+double stopForce(const GearParams& g, double s) {
+  if (s < 0.0) return g.stop_stiffness * s;  // top-out: holds the hanging wheel
+  if (s > g.stroke_max) return g.stop_stiffness * (s - g.stroke_max);  // bottoming
+  return 0.0;
+}
+
+StrutForce strutForce(const GearParams& g, double s, double sdot) {
+  return {airForce(g, s), hydraulicForce(g, sdot), frictionForce(g, sdot), stopForce(g, s)};
+}
+
+double tireForce(const GearParams& g, double delta, double delta_dot) {
+  if (!(delta > 0.0)) return 0.0;  // wheel off the ground
+  return std::max(0.0, g.tire_stiffness * delta + g.tire_damping * delta_dot);
+}
+
+GearStatic staticState(const GearParams& g, double load) {
+  const std::string key = "gear." + g.name;
+  const double f0 = g.air_pressure * g.piston_area;
+  double s0;
+  if (load >= f0) {
+    // Inside the air spring's range: invert F_air in closed form.
+    s0 = g.air_volume / g.piston_area * (1.0 - std::pow(f0 / load, 1.0 / g.polytropic));
+    if (s0 > g.stroke_max) {
+      // On the bottoming stop: F_air(s) + k_stop (s − s_max) = R, solved by bisection.
+      double lo = g.stroke_max;
+      double hi = std::nextafter(g.air_volume / g.piston_area, 0.0);
+      for (int it = 0; it < 200 && hi - lo > 0.0; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        if (mid <= lo || mid >= hi) break;
+        (airForce(g, mid) + stopForce(g, mid) > load ? hi : lo) = mid;
+      }
+      s0 = 0.5 * (lo + hi);
+    }
+  } else {
+    // Below the preload: the strut sits on its top-out stop.
+    s0 = (load - f0) / g.stop_stiffness;
+  }
+  // The stroke must carry the load (a load beyond what the air can hold has no root).
+  const double residual = std::isfinite(s0) ? airForce(g, s0) + stopForce(g, s0) - load : NAN;
+  if (!std::isfinite(load) || !std::isfinite(s0) || airExhausted(g, s0) ||
+      !(std::abs(residual) <= 1e-9 * std::abs(load))) {
+    throw ConfigError("", key,
+                      "no static stroke carries the static load " + shortest(load) +
+                          "; expected a strut that can carry it within its air volume");
+  }
+  return {load, s0, (load + g.unsprung_weight) / g.tire_stiffness};
+}
+
+}  // namespace taxidyn::gear

@@ -1,0 +1,54 @@
+#include "taxidyn/runway/profile.hpp"
+
+#include <algorithm>
+
+#include "features.hpp"
+
+namespace taxidyn::runway {
+
+namespace {
+
+// Builds the feature class of one variant of FeatureParams.
+struct FeatureFactory {
+  const std::string& name;
+  std::shared_ptr<const Feature> operator()(const Am2MatParams& p) const {
+    return std::make_shared<const Am2Mat>(p, name);
+  }
+  std::shared_ptr<const Feature> operator()(const RampParams& p) const {
+    return std::make_shared<const Ramp>(p, name);
+  }
+  std::shared_ptr<const Feature> operator()(const CosineBumpParams& p) const {
+    return std::make_shared<const CosineBump>(p, name);
+  }
+  std::shared_ptr<const Feature> operator()(const TabulatedParams& p) const {
+    return std::make_shared<const Tabulated>(p, name);
+  }
+};
+
+}  // namespace
+
+Profile::Profile(const std::vector<NamedFeature>& features) {
+  features_.reserve(features.size());
+  for (const NamedFeature& f : features)
+    features_.push_back(std::visit(FeatureFactory{f.name}, f.params));
+}
+
+ProfileSample Profile::evalOnPiece(double x, double x_piece) const {
+  // Features superpose: heights and slopes add.
+  ProfileSample sum{0.0, 0.0};
+  for (const auto& f : features_) {
+    const ProfileSample s = f->evalOnPiece(x, x_piece);
+    sum.height += s.height;
+    sum.slope += s.slope;
+  }
+  return sum;
+}
+
+double Profile::nextBreak(double x) const {
+  // The sum has a break wherever any feature has one.
+  double next = kNoBreak;
+  for (const auto& f : features_) next = std::min(next, f->nextBreak(x));
+  return next;
+}
+
+}  // namespace taxidyn::runway

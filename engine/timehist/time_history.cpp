@@ -1,0 +1,157 @@
+#include "taxidyn/timehist/time_history.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "taxidyn/common/error.hpp"
+#include "taxidyn/common/format.hpp"
+
+namespace taxidyn::timehist {
+
+TimeHistory::TimeHistory(const structure::ModalModel& modes,
+                         const std::vector<gear::GearParams>& gears,
+                         const StaticEquilibrium& statics, const runway::Profile& runway,
+                         const MotionParams& motion, double dt, Breakpoints breaks)
+    : p_(modes.modes()),
+      gears_(gears),
+      runway_(&runway),
+      speed_(motion.speed),
+      dt_(dt),
+      breaks_mode_(breaks) {
+  const int ng = static_cast<int>(gears.size());
+  const double fore = modes.beam.x(gears.front().node);
+  phig_.resize(p_, ng);
+  for (int g = 0; g < ng; ++g) {
+    const gear::GearParams& gp = gears[g];
+    const gear::GearStatic& gs = statics.gears[g];
+    // Gears behind the foremost one start behind it on the runway.
+    x0_.push_back(motion.start - (modes.beam.x(gp.node) - fore));
+    s0_.push_back(gs.stroke);
+    delta0_.push_back(gs.tire_deflection);
+    fs0_.push_back(gear::strutForce(gp, gs.stroke, 0.0).total());
+    ft0_.push_back(gear::tireForce(gp, gs.tire_deflection, 0.0));
+    mu_.push_back(gp.unsprung_weight / modes.beam.params().gravity);
+    phig_.col(g) = modes.wRow(gp.node).transpose();
+  }
+  q0_ = statics.q.head(p_);
+  c_ = 2.0 * modes.zeta.cwiseProduct(modes.omega);
+  k_ = modes.omega.cwiseProduct(modes.omega);
+  minv_ = modes.gen_mass.cwiseInverse();
+  const int n = 2 * p_ + 2 * ng;
+  work_.resize(n);
+  dfs_.assign(ng, 0.0);
+  piece_.assign(ng, 0.0);
+  breaks_.reserve(64);
+  eval_.resize(ng);
+}
+
+TimeHistoryState TimeHistory::initialState() const {
+  return {0, Eigen::VectorXd::Zero(2 * p_ + 2 * gears())};
+}
+
+void TimeHistory::rhs(double t, const Eigen::VectorXd& x, const double* x_piece,
+                      Eigen::VectorXd& xdot, GearEval* eval) {
+  ++rhs_count_;
+  const int ng = gears();
+  const int iu = 2 * p_, iv = 2 * p_ + ng;
+  for (int g = 0; g < ng; ++g) {
+    const gear::GearParams& gp = gears_[g];
+    // Attachment motion from the modes; stroke and rate relative to the unsprung mass.
+    double za = 0.0, zad = 0.0;
+    for (int j = 0; j < p_; ++j) {
+      za += phig_(j, g) * x(j);
+      zad += phig_(j, g) * x(p_ + j);
+    }
+    const double zu = x(iu + g), zud = x(iv + g);
+    const double s = s0_[g] + zu - za;
+    const double sd = zud - zad;
+    if (gear::airExhausted(gp, s)) {
+      throw NumericalError(t, gp.name,
+                           "stroke s = " + shortest(s) + " exhausts the air volume (A_a·s = " +
+                               shortest(gp.piston_area * s) + ", V_0 = " +
+                               shortest(gp.air_volume) + ")");
+    }
+    const double fs = gear::strutForce(gp, s, sd).total();
+    // Tire on the runway piece under the wheel.
+    const runway::ProfileSample r = runway_->evalOnPiece(gearPosition(g, t), x_piece[g]);
+    const double delta = delta0_[g] + r.height - zu;
+    const double deltad = r.slope * speed_ - zud;
+    const double ft = gear::tireForce(gp, delta, deltad);
+    if (!std::isfinite(fs) || !std::isfinite(ft)) {
+      throw NumericalError(t, gp.name,
+                           "non-finite gear force (strut " + shortest(fs) + ", tire " +
+                               shortest(ft) + ") at stroke " + shortest(s) + ", rate " +
+                               shortest(sd));
+    }
+    dfs_[g] = fs - fs0_[g];
+    xdot(iu + g) = zud;
+    xdot(iv + g) = ((ft - ft0_[g]) - dfs_[g]) / mu_[g];
+    if (eval) eval[g] = {fs, ft, s, sd};
+  }
+  // Modal equations in increments about the static state.
+  for (int j = 0; j < p_; ++j) {
+    double f = 0.0;
+    for (int g = 0; g < ng; ++g) f += phig_(j, g) * dfs_[g];
+    xdot(j) = x(p_ + j);
+    xdot(p_ + j) = minv_(j) * f - c_(j) * x(p_ + j) - k_(j) * x(j);
+  }
+}
+
+void TimeHistory::process(TimeHistoryState& st, int rows, stream::Chunk& modal,
+                          stream::Chunk& gear) {
+  const int ng = gears();
+  const double eps = 1e-9 * dt_;
+  modal.first_step = gear.first_step = st.step;
+  modal.rows = gear.rows = rows;
+  for (int i = 0; i < rows; ++i) {
+    const double a = static_cast<double>(st.step) * dt_;
+    const double b = static_cast<double>(st.step + 1) * dt_;
+    // Split the step at every time a wheel crosses a profile breakpoint.
+    breaks_.clear();
+    breaks_.push_back(a);
+    for (int g = 0; g < ng && breaks_mode_ == Breakpoints::Split; ++g) {
+      double xb = runway_->nextBreak(gearPosition(g, a));
+      for (; xb < runway::kNoBreak; xb = runway_->nextBreak(xb)) {
+        const double tb = (xb - x0_[g]) / speed_;
+        if (tb >= b - eps) break;
+        if (tb > a + eps) breaks_.push_back(tb);
+      }
+    }
+    std::sort(breaks_.begin() + 1, breaks_.end());
+    breaks_.push_back(b);
+    if (breaks_.size() > 2) ++split_count_;
+
+    for (size_t k = 0; k + 1 < breaks_.size(); ++k) {
+      const double t0 = breaks_[k], t1 = breaks_[k + 1];
+      if (t1 - t0 <= eps && k > 0) continue;  // coincident breakpoints
+      for (int g = 0; g < ng; ++g) piece_[g] = gearPosition(g, 0.5 * (t0 + t1));
+      if (k == 0) {
+        // The sample at t_n: state and derivative (right-hand pieces at a kink).
+        rhs(a, st.x, piece_.data(), work_.k1, eval_.data());
+        for (int j = 0; j < p_; ++j) {
+          modal.data(i, j) = q0_(j) + st.x(j);
+          modal.data(i, p_ + j) = st.x(p_ + j);
+          modal.data(i, 2 * p_ + j) = work_.k1(p_ + j);
+        }
+        for (int g = 0; g < ng; ++g) {
+          gear.data(i, g) = eval_[g].strut_force;
+          gear.data(i, ng + g) = eval_[g].tire_force;
+          gear.data(i, 2 * ng + g) = eval_[g].stroke;
+          gear.data(i, 3 * ng + g) = eval_[g].stroke_rate;
+        }
+      }
+      auto f = [&](double t, const Eigen::VectorXd& x, Eigen::VectorXd& xdot) {
+        rhs(t, x, piece_.data(), xdot, nullptr);
+      };
+      rk4Step(f, t0, t1, st.x, work_, k == 0 ? FirstStage::Given : FirstStage::Evaluate);
+    }
+    ++st.step;
+    if (!st.x.allFinite()) {
+      throw NumericalError(static_cast<double>(st.step) * dt_, "",
+                           "the state became non-finite; expected a bounded response "
+                           "(step too large for the model?)");
+    }
+  }
+}
+
+}  // namespace taxidyn::timehist

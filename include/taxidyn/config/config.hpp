@@ -1,0 +1,48 @@
+#pragma once
+// The run configuration: TOML → parameter structs, every key validated. The only
+// parser of configs in the engine.
+#include <string>
+#include <vector>
+
+#include "taxidyn/gear/gear.hpp"
+#include "taxidyn/loads/channels.hpp"
+#include "taxidyn/runway/profile.hpp"
+#include "taxidyn/structure/beam.hpp"
+#include "taxidyn/timehist/motion.hpp"
+
+namespace taxidyn::config {
+
+enum class Method { TimeHistory, Hybrid };  // "time-history", "hybrid"
+const char* methodName(Method m);
+
+struct AnalysisParams {
+  Method method = Method::TimeHistory;
+  int th_modes = 8;         // modes in the nonlinear time history [-]
+  int fd_modes = 14;        // modes in the linear synthesis (hybrid) [-]
+  double dt = 0.00025;      // integration step [time]
+  double output_dt = 0.002; // output step, a whole multiple of dt [time]
+  int output_stride = 8;    // output_dt / dt, derived [-]
+  int window = 4096;        // samples per window / chunk [-], ≥ 16
+};
+
+struct RunConfig {
+  std::string file;                                  // path the config was read from
+  structure::BeamParams beam;                        // [structure] and top-level gravity
+  std::vector<gear::GearParams> gears;               // [gear.<name>], sorted fore to aft
+  std::vector<runway::NamedFeature> runway;          // [runway.<name>]
+  timehist::MotionParams motion;                     // [motion]
+  AnalysisParams analysis;                           // [analysis]
+  std::vector<loads::CutParams> cuts;                // [cut.<name>], sorted by node, fore before aft
+  loads::OutputParams output;                        // [output]
+};
+
+// Reads and validates `path`, applying `overrides` ("dotted.key=VALUE", VALUE in
+// TOML syntax or a bare string) first. Throws ConfigError naming the file, the key
+// path, the value and what was expected.
+RunConfig loadConfig(const std::string& path, const std::vector<std::string>& overrides = {});
+
+// The same from TOML text (`name` is used in messages as the file name).
+RunConfig parseConfig(const std::string& toml_text, const std::string& name,
+                      const std::vector<std::string>& overrides = {});
+
+}  // namespace taxidyn::config

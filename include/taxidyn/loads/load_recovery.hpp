@@ -1,0 +1,56 @@
+#pragma once
+// Internal loads from modal responses (spec §6) as one linear map per channel:
+//   y = A_q·q + A_v·q̇ + A_a·q̈ + A_f·F_s + c
+// with q the total modal coordinates, F_s the total strut forces per gear.
+#include <Eigen/Dense>
+#include <string>
+#include <vector>
+
+#include "taxidyn/loads/channels.hpp"
+#include "taxidyn/stream/chunk.hpp"
+#include "taxidyn/structure/modal_model.hpp"
+
+namespace taxidyn::loads {
+
+class LoadRecovery {
+ public:
+  // `gear_nodes`: beam node of each gear, in the order of the strut-force columns.
+  LoadRecovery(const structure::ModalModel& modes, const std::vector<int>& gear_nodes,
+               const std::vector<CutParams>& cuts, const OutputParams& out);
+
+  int channels() const { return static_cast<int>(names_.size()); }
+  int modes() const { return p_; }
+  const std::vector<std::string>& names() const { return names_; }
+  const std::vector<std::string>& units() const { return units_; }
+
+  // out.data(i, col0 + c) = channel c at sample i, for the valid rows of `modal`
+  // (columns q, q̇, q̈, each p wide) and `forces` (strut force of gear g in column g).
+  void apply(const stream::Chunk& modal, const stream::Chunk& forces, stream::Chunk& out,
+             int col0) const;
+
+  // Map blocks (channels × p, channels × gears, channels).
+  const Eigen::MatrixXd& mapQ() const { return aq_; }
+  const Eigen::MatrixXd& mapV() const { return av_; }
+  const Eigen::MatrixXd& mapA() const { return aa_; }
+  const Eigen::MatrixXd& mapF() const { return af_; }
+  const Eigen::VectorXd& constant() const { return c_; }
+
+ private:
+  void addCut(const structure::ModalModel& m, const std::vector<int>& gear_nodes,
+              const CutParams& cut, Recovery rec);
+  int p_;
+  std::vector<std::string> names_, units_;
+  Eigen::MatrixXd aq_, av_, aa_, af_;
+  Eigen::VectorXd c_;
+};
+
+// Exact element end forces f_e = k_e·u_e + m_e·(ü_e + g_e) for total nodal u and ü
+// (the reference the recovery methods are measured against).
+Eigen::Vector4d elementEndForces(const structure::Beam& beam, int element,
+                                 const Eigen::VectorXd& u, const Eigen::VectorXd& udd);
+// The cut's value from element end forces (the sign rules of spec §6).
+double cutValue(const CutParams& cut, const Eigen::Vector4d& fe);
+// The element a cut reports on.
+int cutElement(const CutParams& cut);
+
+}  // namespace taxidyn::loads

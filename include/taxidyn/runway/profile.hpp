@@ -1,0 +1,93 @@
+#pragma once
+// Runway elevation profiles (spec §3): the AM-2 mat plus user features, combined by
+// summation. Height and slope queries; breakpoints (kinks, steps, curvature jumps)
+// are listed so that integrators can land on them.
+#include <limits>
+#include <memory>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace taxidyn::runway {
+
+// AM-2 repair mat: linear ramp up, flat top, linear ramp down.
+struct Am2MatParams {
+  double start = 1272.0;  // runway position where the fore ramp begins [length]
+  double length = 936.0;  // total length including both ramps [length]
+  double ramp = 48.0;     // length of each ramp [length]
+  double height = 1.5;    // height of the flat top [length]
+};
+
+// Linear ramp from 0 to `height` over `length`, then held; length 0 is a step.
+struct RampParams {
+  double start = 0.0;   // runway position where the ramp begins [length]
+  double length = 0.0;  // ramp length, 0 for a step [length]
+  double height = 0.0;  // rise, negative for a drop [length]
+};
+
+// 1−cos bump: r = height/2·(1 − cos(2π(X−start)/length)) on [start, start+length].
+struct CosineBumpParams {
+  double start = 0.0;   // [length]
+  double length = 0.0;  // [length], > 0
+  double height = 0.0;  // peak height, negative for a dip [length]
+};
+
+// Tabulated profile: points (distance, elevation) read from a CSV file, linear
+// interpolation, held at the end values outside the table.
+struct TabulatedParams {
+  std::string file;            // CSV path (as written in the config)
+  std::vector<double> x;       // strictly increasing [length]
+  std::vector<double> r;       // elevation [length]
+  double scale = 1.0;          // multiplies the elevations [-]
+  double offset = 0.0;         // shifts the distances [length]
+};
+
+using FeatureParams = std::variant<Am2MatParams, RampParams, CosineBumpParams, TabulatedParams>;
+
+struct NamedFeature {
+  std::string name;  // config table name
+  FeatureParams params;
+};
+
+// Height and slope of the profile at a position.
+struct ProfileSample {
+  double height;  // elevation r [length]
+  double slope;   // dr/dX [-]
+};
+
+// One feature of the profile: a profile source (a virtual edge of the engine).
+class Feature {
+ public:
+  virtual ~Feature() = default;
+  // Height and slope of the piece that contains `x_piece` (the piece [a, b) with
+  // a ≤ x_piece < b), its formula evaluated at `x`. With x_piece = x this is the
+  // ordinary query with the right-hand slope at a kink.
+  virtual ProfileSample evalOnPiece(double x, double x_piece) const = 0;
+  // The smallest breakpoint strictly greater than x, +inf if none.
+  virtual double nextBreak(double x) const = 0;
+};
+
+// The runway: the sum of its features (flat, r = 0, where no feature is defined).
+class Profile {
+ public:
+  Profile() = default;
+  explicit Profile(const std::vector<NamedFeature>& features);
+
+  ProfileSample eval(double x) const { return evalOnPiece(x, x); }
+  ProfileSample evalOnPiece(double x, double x_piece) const;
+  double height(double x) const { return eval(x).height; }
+  double slope(double x) const { return eval(x).slope; }
+  double nextBreak(double x) const;
+
+ private:
+  std::vector<std::shared_ptr<const Feature>> features_;
+};
+
+// Reads a tabulated profile from CSV: two numeric columns (distance, elevation),
+// an optional header line, '#' comments. Throws ConfigError naming the file and the
+// line if a row is malformed or the distances are not strictly increasing.
+TabulatedParams readProfileCsv(const std::string& path);
+
+inline constexpr double kNoBreak = std::numeric_limits<double>::infinity();
+
+}  // namespace taxidyn::runway

@@ -1,0 +1,28 @@
+#pragma once
+// The unit of the stream: a block of consecutive samples of one quantity set.
+#include <Eigen/Dense>
+
+namespace taxidyn::stream {
+
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Rows are samples (row i at step first_step + i, t = step·dt), columns channels.
+// Storage is sized once to the window; `rows` says how many are valid.
+struct Chunk {
+  long first_step = 0;  // step index of row 0 [-]
+  double dt = 0.0;      // sample step [time]
+  int rows = 0;         // valid rows, ≤ data.rows()
+  RowMatrix data;       // capacity × columns
+
+  Chunk() = default;
+  Chunk(int capacity, int columns, double step) : dt(step), data(capacity, columns) {
+    data.setZero();
+  }
+  int capacity() const { return static_cast<int>(data.rows()); }
+  int columns() const { return static_cast<int>(data.cols()); }
+  double time(int i) const { return static_cast<double>(first_step + i) * dt; }
+  auto valid() { return data.topRows(rows); }
+  auto valid() const { return data.topRows(rows); }
+};
+
+}  // namespace taxidyn::stream

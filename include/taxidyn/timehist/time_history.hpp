@@ -1,0 +1,83 @@
+#pragma once
+// Direct time history of p modes plus the unsprung masses (spec §5): classical RK4
+// at a fixed step, split at every time a wheel crosses a profile breakpoint so the
+// scheme keeps its order (spec §6a).
+#include <Eigen/Dense>
+#include <vector>
+
+#include "taxidyn/gear/gear.hpp"
+#include "taxidyn/runway/profile.hpp"
+#include "taxidyn/stream/chunk.hpp"
+#include "taxidyn/structure/modal_model.hpp"
+#include "taxidyn/timehist/motion.hpp"
+#include "taxidyn/timehist/rk4.hpp"
+#include "taxidyn/timehist/statics.hpp"
+
+namespace taxidyn::timehist {
+
+// Copyable checkpoint: restoring it and going on gives bit-identical output.
+struct TimeHistoryState {
+  long step = 0;      // current sample index, t = step·dt [-]
+  Eigen::VectorXd x;  // [Δq (p), q̇ (p), z_u (g), ż_u (g)]: increments about the static state
+};
+
+// Per-gear quantities of one evaluation.
+struct GearEval {
+  double strut_force;  // F_s, total [force]
+  double tire_force;   // F_t, total [force]
+  double stroke;       // s, total [length]
+  double stroke_rate;  // ṡ [length/time]
+};
+
+// How steps treat runway breakpoints: Split lands on them (keeps the order of the
+// scheme); Ignore steps over them (first order; kept to show the difference).
+enum class Breakpoints { Split, Ignore };
+
+// Columns of the modal chunk: q (total), q̇, q̈, each p wide.
+// Columns of the gear chunk: for each quantity block (F_s, F_t, s, ṡ) one column per gear.
+class TimeHistory {
+ public:
+  TimeHistory(const structure::ModalModel& modes, const std::vector<gear::GearParams>& gears,
+              const StaticEquilibrium& statics, const runway::Profile& runway,
+              const MotionParams& motion, double dt, Breakpoints breaks = Breakpoints::Split);
+
+  int modes() const { return p_; }
+  int gears() const { return static_cast<int>(gears_.size()); }
+  double dt() const { return dt_; }
+  TimeHistoryState initialState() const;
+
+  // Writes samples st.step .. st.step+rows−1 into the chunks (rows ≤ capacity) and
+  // advances the state by `rows` steps. Throws NumericalError on an invalid state.
+  void process(TimeHistoryState& st, int rows, stream::Chunk& modal, stream::Chunk& gear);
+
+  // Runway position of gear g at time t [length].
+  double gearPosition(int g, double t) const { return x0_[g] + speed_ * t; }
+  // Counters: right-hand-side evaluations and steps split at breakpoints.
+  long rhsEvaluations() const { return rhs_count_; }
+  long splitSteps() const { return split_count_; }
+
+ private:
+  // ẋ at (t, x); the profile piece of gear g is the one containing x_piece[g].
+  void rhs(double t, const Eigen::VectorXd& x, const double* x_piece, Eigen::VectorXd& xdot,
+           GearEval* eval);
+
+  int p_;
+  std::vector<gear::GearParams> gears_;
+  const runway::Profile* runway_;
+  double speed_;
+  double dt_;
+  Breakpoints breaks_mode_;
+  std::vector<double> x0_;       // gear runway positions at t = 0 [length]
+  std::vector<double> s0_, delta0_, fs0_, ft0_, mu_;  // static stroke, tire deflection, forces; unsprung mass
+  Eigen::VectorXd q0_;           // static modal coordinates (p) [modal]
+  Eigen::MatrixXd phig_;         // p × g: mode-shape w at the gear nodes
+  Eigen::VectorXd c_, k_, minv_; // 2ζω, ω², 1/M_j per mode
+  // Work space (allocated once).
+  Rk4Work work_;
+  std::vector<double> dfs_, piece_, breaks_;
+  std::vector<GearEval> eval_;
+  long rhs_count_ = 0;
+  long split_count_ = 0;
+};
+
+}  // namespace taxidyn::timehist

@@ -1,0 +1,28 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test executable per stage: tests/<stage>/*_test.cpp.
+function(taxidyn_test stage)
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/*_test.cpp)
+  if(_src)
+    add_executable(test_${stage} ${_src})
+    target_link_libraries(test_${stage} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+    target_include_directories(test_${stage} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_compile_definitions(test_${stage} PRIVATE
+      TAXIDYN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      TAXIDYN_BINARY="$<TARGET_FILE:taxidyn>")
+    gtest_discover_tests(test_${stage} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
+  endif()
+endfunction()
+
+taxidyn_test(structure taxidyn_structure)
+taxidyn_test(runway taxidyn_runway)
+taxidyn_test(gear taxidyn_gear)
+taxidyn_test(loads taxidyn_loads taxidyn_run)
+taxidyn_test(timehist taxidyn_timehist taxidyn_run)
+taxidyn_test(stream taxidyn_stream)
+taxidyn_test(config taxidyn_config)
+taxidyn_test(cli taxidyn_run)
+if(TARGET test_cli)
+  add_dependencies(test_cli taxidyn)
+endif()

@@ -1,0 +1,55 @@
+#pragma once
+// Shared test helpers: the reference config and an in-memory sink.
+#include <string>
+#include <vector>
+
+#include "taxidyn/config/config.hpp"
+#include "taxidyn/run/simulation.hpp"
+#include "taxidyn/stream/sink.hpp"
+
+namespace taxidyn::testing {
+
+inline std::string referenceConfigPath() {
+  return std::string(TAXIDYN_SOURCE_DIR) + "/configs/reference-beam-am2.toml";
+}
+
+inline config::RunConfig referenceConfig(const std::vector<std::string>& sets = {}) {
+  return config::loadConfig(referenceConfigPath(), sets);
+}
+
+// Keeps every written row: rows[i] = {time, channels...}.
+class MemorySink : public stream::Sink {
+ public:
+  void begin(const std::vector<std::string>& names) override { names_ = names; }
+  void write(const stream::Chunk& chunk, int stride) override {
+    for (int i = 0; i < chunk.rows; ++i) {
+      if ((chunk.first_step + i) % stride != 0) continue;
+      std::vector<double> r{chunk.time(i)};
+      for (int c = 0; c < chunk.columns(); ++c) r.push_back(chunk.data(i, c));
+      rows.push_back(std::move(r));
+    }
+  }
+  void finish() override {}
+  int column(const std::string& name) const {
+    for (size_t c = 0; c < names_.size(); ++c) {
+      if (names_[c] == name) return static_cast<int>(c) + 1;
+    }
+    return -1;
+  }
+  std::vector<std::vector<double>> rows;
+  const std::vector<std::string>& names() const { return names_; }
+
+ private:
+  std::vector<std::string> names_;
+};
+
+// Runs a config to the end and keeps the output rows.
+inline MemorySink runToMemory(const config::RunConfig& cfg) {
+  const run::Model model = run::buildModel(cfg);
+  run::Simulation sim(model);
+  MemorySink sink;
+  sim.run({&sink}, nullptr);
+  return sink;
+}
+
+}  // namespace taxidyn::testing

@@ -1,0 +1,154 @@
+// The time history: its scheme against closed forms, its order on the full model,
+// and the static state that it must hold.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "support/run_helpers.hpp"
+#include "taxidyn/timehist/rk4.hpp"
+#include "taxidyn/timehist/time_history.hpp"
+
+using namespace taxidyn;
+
+namespace {
+
+// Step response of a damped oscillator q̈ + 2ζωq̇ + ω²q = a0, from rest.
+double stepResponse(double w, double z, double a0, double t) {
+  const double wd = w * std::sqrt(1 - z * z);
+  return a0 / (w * w) *
+         (1 - std::exp(-z * w * t) * (std::cos(wd * t) + z / std::sqrt(1 - z * z) * std::sin(wd * t)));
+}
+
+double rk4OscillatorError(double w, double z, double dt, double t_end) {
+  auto f = [&](double, const Eigen::VectorXd& x, Eigen::VectorXd& xd) {
+    xd(0) = x(1);
+    xd(1) = 1.0 - 2 * z * w * x(1) - w * w * x(0);
+  };
+  timehist::Rk4Work work;
+  work.resize(2);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(2);
+  const long n = std::lround(t_end / dt);
+  double err = 0;
+  for (long i = 0; i < n; ++i) {
+    timehist::rk4Step(f, i * dt, (i + 1) * dt, x, work, timehist::FirstStage::Evaluate);
+    err = std::max(err, std::abs(x(0) - stepResponse(w, z, 1.0, (i + 1) * dt)));
+  }
+  return err * w * w;  // relative to the static response 1/ω²
+}
+
+// Strut forces of both gears at every `every`-th sample of a time history.
+std::vector<double> strutForces(const run::Model& m, int p, double dt, double t_end, int every,
+                                timehist::Breakpoints mode) {
+  const structure::ModalModel modes = m.modes.truncated(p);
+  timehist::TimeHistory th(modes, m.cfg.gears, m.statics, m.runway, m.cfg.motion, dt, mode);
+  const int w = 1000;
+  stream::Chunk modal(w, 3 * p, dt), gear(w, 4 * th.gears(), dt);
+  timehist::TimeHistoryState st = th.initialState();
+  const long n = std::lround(t_end / dt) + 1;
+  std::vector<double> out;
+  while (st.step < n) {
+    const int rows = static_cast<int>(std::min<long>(w, n - st.step));
+    th.process(st, rows, modal, gear);
+    for (int i = 0; i < rows; ++i) {
+      if ((modal.first_step + i) % every != 0) continue;
+      for (int g = 0; g < th.gears(); ++g) out.push_back(gear.data(i, g));
+    }
+  }
+  return out;
+}
+
+double maxDiff(const std::vector<double>& a, const std::vector<double>& b) {
+  double d = 0;
+  for (size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
+  return d;
+}
+
+// Observed order from the self-differences of runs at dt, dt/2, dt/4, dt/8.
+std::vector<double> observedOrders(const run::Model& m, timehist::Breakpoints mode) {
+  const double t_end = 6.0;  // both gears over the whole mat
+  std::vector<std::vector<double>> runs;
+  for (int k = 0; k < 4; ++k) {
+    const double dt = 0.001 / (1 << k);
+    runs.push_back(strutForces(m, 14, dt, t_end, 2 << k, mode));  // common grid of 0.002
+  }
+  std::vector<double> rates;
+  for (int k = 0; k + 2 < 4; ++k) {
+    const double e1 = maxDiff(runs[k], runs[k + 1]);
+    const double e2 = maxDiff(runs[k + 1], runs[k + 2]);
+    std::printf("dt %.6g -> %.6g: max strut-force change %.3e, next %.3e, order %.3f\n",
+                0.001 / (1 << k), 0.001 / (2 << k), e1, e2, std::log2(e1 / e2));
+    rates.push_back(std::log2(e1 / e2));
+  }
+  return rates;
+}
+
+}  // namespace
+
+TEST(Rk4, LinearModeMatchesClosedFormAtFourthOrder) {
+  const double w = 2 * M_PI * 5.0, z = 0.02;
+  const double e1 = rk4OscillatorError(w, z, 0.004, 2.0);
+  const double e2 = rk4OscillatorError(w, z, 0.002, 2.0);
+  const double e3 = rk4OscillatorError(w, z, 0.001, 2.0);
+  std::printf("single mode 5 Hz: errors %.3e %.3e %.3e, orders %.3f %.3f\n", e1, e2, e3,
+              std::log2(e1 / e2), std::log2(e2 / e3));
+  EXPECT_NEAR(std::log2(e1 / e2), 4.0, 0.2);
+  EXPECT_NEAR(std::log2(e2 / e3), 4.0, 0.2);
+  // The highest mode of a 14-mode model (29.3 Hz) at the default step.
+  EXPECT_LT(rk4OscillatorError(2 * M_PI * 29.28, 0.02, 0.00025, 2.0), 1e-6);
+}
+
+TEST(TimeHistory, ObservedOrderOverTheMatWithKinksIsHigh) {
+  const run::Model m = run::buildModel(taxidyn::testing::referenceConfig());
+  const std::vector<double> rates = observedOrders(m, timehist::Breakpoints::Split);
+  for (double r : rates) EXPECT_GT(r, 3.5);
+}
+
+TEST(TimeHistory, SteppingOverKinksLosesTheOrder) {
+  // Without landing on the kinks the tire-damping jump costs the scheme its order
+  // (first order at best; irregular, as the kink falls anywhere in a step).
+  const run::Model m = run::buildModel(taxidyn::testing::referenceConfig());
+  const std::vector<double> rates = observedOrders(m, timehist::Breakpoints::Ignore);
+  for (double r : rates) EXPECT_LT(r, 1.5);
+}
+
+TEST(TimeHistory, StaticStateIsAnEquilibriumOfTheTotalEquations) {
+  const run::Model m = run::buildModel(taxidyn::testing::referenceConfig());
+  const auto& beam = m.modes.beam;
+  Eigen::VectorXd p = beam.gravityLoad();
+  double weight = 0;
+  for (size_t g = 0; g < m.cfg.gears.size(); ++g) {
+    const auto& gp = m.cfg.gears[g];
+    const auto& gs = m.statics.gears[g];
+    p(beam.wDof(gp.node)) += gear::strutForce(gp, gs.stroke, 0.0).total();
+    weight += gs.load;
+    // Unsprung mass: tire force = strut force + own weight.
+    EXPECT_NEAR(gear::tireForce(gp, gs.tire_deflection, 0.0), gs.load + gp.unsprung_weight,
+                1e-12 * gs.load);
+  }
+  EXPECT_NEAR(weight, 55296.0, 1e-9);
+  // Every modal equation in totals: ω²M_j q_j = φ_jᵀ P.
+  for (int j = 0; j < m.modes.modes(); ++j) {
+    const double f = m.modes.phi.col(j).dot(p);
+    const double lhs = m.modes.omega(j) * m.modes.omega(j) * m.modes.gen_mass(j) * m.statics.q(j);
+    EXPECT_NEAR(lhs, f, 1e-9 * 55296.0 * std::max(1.0, m.modes.phi.col(j).cwiseAbs().maxCoeff()))
+        << "mode " << j + 1;
+  }
+}
+
+TEST(TimeHistory, FlatRunwayStaysStatic) {
+  config::RunConfig cfg = taxidyn::testing::referenceConfig({"analysis.th_modes=14"});
+  cfg.runway.clear();
+  const run::Model model = run::buildModel(cfg);
+  run::Simulation sim(model);
+  taxidyn::testing::MemorySink sink;
+  sim.run({&sink}, nullptr);
+  const double fs_static = sim.staticValues()[0];
+  ASSERT_GT(fs_static, 1000.0);
+  ASSERT_EQ(sink.rows.size(), 5001u);
+  for (size_t c = 0; c < sim.channelNames().size(); ++c) {
+    double dev = 0;
+    for (const auto& r : sink.rows) dev = std::max(dev, std::abs(r[c + 1] - sim.staticValues()[c]));
+    EXPECT_LT(dev, 1e-9 * fs_static) << sim.channelNames()[c];
+  }
+}
