@@ -1,5 +1,7 @@
 #include "taxidyn/config/config.hpp"
 
+#include <toml++/toml.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -10,8 +12,6 @@
 #include <map>
 #include <sstream>
 #include <tuple>
-
-#include <toml++/toml.h>
 
 #include "overrides.hpp"
 #include "table_reader.hpp"
@@ -56,14 +56,15 @@ int nodeAtX(TableReader& r, const structure::BeamParams& beam) {
   const double x = r.real("x", kPosition);
   const double le = beam.length / beam.elements;
   const double k = std::round(x / le);
-  if (k >= 0 && k <= beam.elements &&
-      std::abs(x - beam.length * k / beam.elements) <= 1e-9 * beam.length)
+  if (k >= 0 && k <= beam.elements && std::abs(x - beam.length * k / beam.elements) <= 1e-9 * beam.length)
     return static_cast<int>(k);
-  // Name the node positions on either side (or the end nearest an x off the beam).
-  const int lo = static_cast<int>(std::clamp(std::floor(x / le), 0.0, double(beam.elements)));
-  const int hi = static_cast<int>(std::clamp(std::ceil(x / le), 0.0, double(beam.elements)));
-  std::string expected = "a node position between 0 and " + shortest(beam.length) +
-                         ", a multiple of " + roundedText(le) + " [length]; nearest ";
+  // Name the node positions on either side (or the end nearest an x off the beam);
+  // the clamp also maps a NaN ratio (element length underflowed to 0) to node 1.
+  const auto onBeam = [&](double u) { return u >= beam.elements ? beam.elements : u > 0 ? int(u) : 0; };
+  const int lo = onBeam(std::floor(x / le));
+  const int hi = onBeam(std::ceil(x / le));
+  std::string expected = "a node position between 0 and " + shortest(beam.length) + ", a multiple of " +
+                         roundedText(le) + " [length]; nearest ";
   expected += lo == hi ? "is " + nodePositionText(beam, lo)
                        : "are " + nodePositionText(beam, lo) + " and " + nodePositionText(beam, hi);
   r.fail("x", r.seen("x", x), expected);
@@ -76,7 +77,8 @@ NodeRef readNode(TableReader& r, const structure::BeamParams& beam) {
   if (by_node && by_x) r.fail("", "both node and x", "exactly one of node or x");
   if (by_x) return {nodeAtX(r, beam), "x"};
   if (!by_node)
-    r.missing("node", "a node number, an integer 1.." + std::to_string(nodes) + " (or x, a node position [length])");
+    r.missing("node",
+              "a node number, an integer 1.." + std::to_string(nodes) + " (or x, a node position [length])");
   return {r.integer("node", 1, nodes, "a node number") - 1, "node"};
 }
 
@@ -131,14 +133,16 @@ std::vector<gear::GearParams> readGears(TableReader& root, const structure::Beam
   if (group.keys().empty()) root.fail("gear", "an empty table", "at least one [gear.<name>] table");
   std::vector<gear::GearParams> gears;
   std::map<int, std::string> owner;  // node → gear attached there
-  forEachNamed(group, "a table [gear.<name>] of gear parameters", [&](const std::string& name, TableReader& r) {
-    const NodeRef at = readNode(r, beam);
-    if (auto it = owner.find(at.node); it != owner.end())
-      r.fail(at.key, r.seen(at.key, 0),
-             "a node free of other gears (gear." + it->second + " is at node " + std::to_string(at.node + 1) + ")");
-    owner[at.node] = name;
-    gears.push_back(readGear(r, name, at.node));
-  });
+  forEachNamed(group, "a table [gear.<name>] of gear parameters",
+               [&](const std::string& name, TableReader& r) {
+                 const NodeRef at = readNode(r, beam);
+                 if (auto it = owner.find(at.node); it != owner.end())
+                   r.fail(at.key, r.seen(at.key, 0),
+                          "a node free of other gears (gear." + it->second + " is at node " +
+                              std::to_string(at.node + 1) + ")");
+                 owner[at.node] = name;
+                 gears.push_back(readGear(r, name, at.node));
+               });
   // Fore to aft: the order of the gear channels.
   std::sort(gears.begin(), gears.end(), [](const auto& a, const auto& b) { return a.node < b.node; });
   return gears;
@@ -164,7 +168,8 @@ runway::FeatureParams readFeature(TableReader& r, const fs::path& dir) {
       p.length = r.real("length", kPositiveLength);
       p.ramp = r.real("ramp", kPositiveLength);
       if (2 * p.ramp > p.length)
-        r.fail("ramp", r.seen("ramp", p.ramp), "at most half the length, " + shortest(p.length / 2) + " [length]");
+        r.fail("ramp", r.seen("ramp", p.ramp),
+               "at most half the length, " + shortest(p.length / 2) + " [length]");
       p.height = r.real("height", kHeight);
       return p;
     }
@@ -184,9 +189,10 @@ runway::FeatureParams readFeature(TableReader& r, const fs::path& dir) {
 std::vector<runway::NamedFeature> readRunway(TableReader& root, const fs::path& dir) {
   std::vector<runway::NamedFeature> features;
   TableReader group = root.optionalTable("runway", "a table of runway features, [runway.<name>]");
-  forEachNamed(group, "a table [runway.<name>] of a runway feature", [&](const std::string& name, TableReader& r) {
-    features.push_back({name, readFeature(r, dir)});
-  });
+  forEachNamed(group, "a table [runway.<name>] of a runway feature",
+               [&](const std::string& name, TableReader& r) {
+                 features.push_back({name, readFeature(r, dir)});
+               });
   return features;
 }
 
@@ -218,8 +224,9 @@ AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam
                             const timehist::MotionParams& motion) {
   AnalysisParams a;
   TableReader r = root.optionalTable("analysis", "a table [analysis]");
-  const std::vector<std::string_view> methods{methodName(Method::TimeHistory), methodName(Method::Hybrid)};
-  a.method = static_cast<Method>(r.choice("method", methods, static_cast<std::size_t>(a.method)));
+  const Method methods[] = {Method::TimeHistory, Method::Hybrid};
+  a.method = methods[r.choice("method", {methodName(methods[0]), methodName(methods[1])},
+                              a.method == methods[0] ? 0 : 1)];
   const int dofs = 2 * (beam.elements + 1);
   a.th_modes = r.integer("th_modes", 2, dofs, "a mode count", a.th_modes);
   a.fd_modes = r.integer("fd_modes", 2, dofs, "a mode count", a.fd_modes);
@@ -238,20 +245,23 @@ AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam
 std::vector<loads::CutParams> readCuts(TableReader& root, const structure::BeamParams& beam) {
   std::vector<loads::CutParams> cuts;
   TableReader group = root.optionalTable("cut", "a table of cuts, [cut.<name>]");
-  forEachNamed(group, "a table [cut.<name>] with node or x, side and load", [&](const std::string& name, TableReader& r) {
-    loads::CutParams c;
-    c.name = name;
-    c.node = readNode(r, beam).node;
-    c.side = static_cast<loads::CutSide>(r.choice("side", {"fore", "aft"}));
-    c.load = static_cast<loads::CutLoad>(r.choice("load", {"shear", "moment"}));
-    // A cut must have structure on both sides.
-    if (c.side == loads::CutSide::Fore && c.node == 0)
-      r.fail("side", "\"fore\" at node 1", "\"aft\": there is no structure fore of node 1");
-    if (c.side == loads::CutSide::Aft && c.node == beam.elements)
-      r.fail("side", "\"aft\" at node " + std::to_string(c.node + 1),
-             "\"fore\": there is no structure aft of the last node");
-    cuts.push_back(c);
-  });
+  forEachNamed(group, "a table [cut.<name>] with node or x, side and load",
+               [&](const std::string& name, TableReader& r) {
+                 loads::CutParams c;
+                 c.name = name;
+                 c.node = readNode(r, beam).node;
+                 const loads::CutSide sides[] = {loads::CutSide::Fore, loads::CutSide::Aft};
+                 const loads::CutLoad kinds[] = {loads::CutLoad::Shear, loads::CutLoad::Moment};
+                 c.side = sides[r.choice("side", {"fore", "aft"})];
+                 c.load = kinds[r.choice("load", {"shear", "moment"})];
+                 // A cut must have structure on both sides.
+                 if (c.side == loads::CutSide::Fore && c.node == 0)
+                   r.fail("side", "\"fore\" at node 1", "\"aft\": there is no structure fore of node 1");
+                 if (c.side == loads::CutSide::Aft && c.node == beam.elements)
+                   r.fail("side", "\"aft\" at node " + std::to_string(c.node + 1),
+                          "\"fore\": there is no structure aft of the last node");
+                 cuts.push_back(c);
+               });
   // By node, fore before aft, then name: the order of the cut channels.
   std::sort(cuts.begin(), cuts.end(), [](const auto& a, const auto& b) {
     return std::tie(a.node, a.side, a.name) < std::tie(b.node, b.side, b.name);
@@ -267,25 +277,33 @@ std::vector<int> readNodes(TableReader& r, std::string_view key, int nodes) {
   return out;
 }
 
+// A list of enum values named by `name`, without repeats, returned in the order of
+// `all` (the channel order) whatever order the config lists them in.
+template <class Enum>
+std::vector<Enum> readEnumList(TableReader& r, std::string_view key, const std::vector<Enum>& all,
+                               const char* (*name)(Enum), const std::vector<Enum>& fallback) {
+  std::vector<std::string_view> options;
+  for (Enum e : all) options.push_back(name(e));
+  std::vector<std::size_t> picked;
+  for (Enum e : fallback) picked.push_back(std::find(all.begin(), all.end(), e) - all.begin());
+  picked = r.choices(key, options, picked);
+  std::sort(picked.begin(), picked.end());
+  std::vector<Enum> out;
+  for (std::size_t i : picked) out.push_back(all[i]);
+  return out;
+}
+
 loads::OutputParams readOutput(TableReader& root, const structure::BeamParams& beam) {
+  using loads::GearQuantity, loads::Recovery;
   loads::OutputParams o;
   TableReader r = root.optionalTable("output", "a table [output]");
-  // Options come from the channel definitions so that the names live in one place.
-  std::vector<std::string_view> quantities;
-  for (auto q : {loads::GearQuantity::StrutForce, loads::GearQuantity::TireForce, loads::GearQuantity::Stroke,
-                 loads::GearQuantity::StrokeRate})
-    quantities.push_back(loads::gearQuantityName(q));
-  const std::vector<std::string_view> recoveries{loads::recoveryName(loads::Recovery::ModeDisplacement),
-                                                 loads::recoveryName(loads::Recovery::ForceSummation)};
-  auto gq = r.choices("gear_channels", quantities, {0, 1, 2});
-  auto rec = r.choices("recovery", recoveries, {0, 1});
-  // Channels come out in the enum order whatever order the config lists them in.
-  std::sort(gq.begin(), gq.end());
-  std::sort(rec.begin(), rec.end());
-  o.gear_channels.clear();
-  for (auto i : gq) o.gear_channels.push_back(static_cast<loads::GearQuantity>(i));
-  o.recovery.clear();
-  for (auto i : rec) o.recovery.push_back(static_cast<loads::Recovery>(i));
+  // Names come from the channel definitions so that they live in one place.
+  o.gear_channels = readEnumList(
+      r, "gear_channels",
+      {GearQuantity::StrutForce, GearQuantity::TireForce, GearQuantity::Stroke, GearQuantity::StrokeRate},
+      loads::gearQuantityName, o.gear_channels);
+  o.recovery = readEnumList(r, "recovery", {Recovery::ModeDisplacement, Recovery::ForceSummation},
+                            loads::recoveryName, o.recovery);
   o.displacement_nodes = readNodes(r, "displacement_nodes", beam.elements + 1);
   o.acceleration_nodes = readNodes(r, "acceleration_nodes", beam.elements + 1);
   r.finish();

@@ -55,7 +55,9 @@ toml::table& parentTable(toml::table& root, const std::vector<std::string>& part
     }
     toml::node* n = t->get(parts[i]);
     if (!n->is_table())
-      throw ConfigError(kSet, override_text, path + " is " + describe(*n) + ", not a table; expected KEY=VALUE with KEY inside a table");
+      throw ConfigError(
+          kSet, override_text,
+          path + " is " + describe(*n) + ", not a table; expected KEY=VALUE with KEY inside a table");
     t = n->as_table();
   }
   return *t;

@@ -1,10 +1,10 @@
 #pragma once
 // Command-line overrides of config keys ("dotted.key.path=VALUE"), internal to the
 // config stage.
+#include <toml++/toml.h>
+
 #include <string>
 #include <vector>
-
-#include <toml++/toml.h>
 
 #include "table_reader.hpp"
 

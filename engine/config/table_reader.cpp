@@ -1,6 +1,7 @@
 #include "table_reader.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <utility>
@@ -15,8 +16,7 @@ namespace {
 bool isBareKey(std::string_view key) {
   if (key.empty()) return false;
   return std::all_of(key.begin(), key.end(), [](char c) {
-    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
-           c == '-';
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
   });
 }
 
@@ -45,22 +45,37 @@ std::string floatText(double v) {
   if (std::isnan(v)) return "nan";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   std::string s = shortest(v);
+  // Plain digits read better than 1e-04 while they stay short.
+  char fixed[32];
+  const auto res = std::to_chars(fixed, fixed + sizeof fixed, v, std::chars_format::fixed);
+  if (s.find('e') != std::string::npos && res.ec == std::errc() && res.ptr - fixed <= 16)
+    s.assign(fixed, res.ptr);
   if (s.find_first_of(".eE") == std::string::npos) s += ".0";
   return s;
 }
 
 const char* typeName(const toml::node& node) {
   switch (node.type()) {
-    case toml::node_type::table: return "a table";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a float";
-    case toml::node_type::boolean: return "a boolean";
-    case toml::node_type::date: return "a date";
-    case toml::node_type::time: return "a time";
-    case toml::node_type::date_time: return "a date-time";
-    default: return "nothing";
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a float";
+    case toml::node_type::boolean:
+      return "a boolean";
+    case toml::node_type::date:
+      return "a date";
+    case toml::node_type::time:
+      return "a time";
+    case toml::node_type::date_time:
+      return "a date-time";
+    default:
+      return "nothing";
   }
 }
 
@@ -172,8 +187,7 @@ void TableReader::missing(std::string_view key, std::string_view expected) const
   raise(joinKey(path_, key), "missing" + hint + "; expected " + std::string(expected));
 }
 
-void TableReader::wrongType(std::string_view key, const toml::node& node,
-                            std::string_view expected) const {
+void TableReader::wrongType(std::string_view key, const toml::node& node, std::string_view expected) const {
   const std::string got = describe(node);
   const std::string type = typeName(node);
   fail(key, got == type ? got : got + " (" + type + ")", expected);
@@ -220,8 +234,8 @@ int TableReader::checkedInteger(const std::string& key_path, const toml::node& n
   const auto* i = node.as_integer();
   if (!i) {
     const std::string got = describe(node), type = typeName(node);
-    raise(key_path, "got " + (got == type ? got : got + " (" + type + ")") + "; expected " +
-                        rangeText(lo, hi, what));
+    raise(key_path,
+          "got " + (got == type ? got : got + " (" + type + ")") + "; expected " + rangeText(lo, hi, what));
   }
   const std::int64_t v = i->get();
   if (v < lo || v > hi) raise(key_path, "got " + describe(node) + "; expected " + rangeText(lo, hi, what));
@@ -292,8 +306,8 @@ std::vector<std::size_t> TableReader::choices(std::string_view key,
   for (std::size_t i = 0; i < n->as_array()->size(); ++i) {
     const std::string item = joinKey(path_, key) + "[" + std::to_string(i) + "]";
     const toml::node& e = *n->as_array()->get(i);
-    const auto it = e.is_string() ? std::find(options.begin(), options.end(), e.as_string()->get())
-                                  : options.end();
+    const auto it =
+        e.is_string() ? std::find(options.begin(), options.end(), e.as_string()->get()) : options.end();
     const auto k = static_cast<std::size_t>(it - options.begin());
     if (it == options.end()) raise(item, "got " + describe(e) + "; expected " + optionsText(options));
     if (std::find(out.begin(), out.end(), k) != out.end())

@@ -2,14 +2,14 @@
 // Validating reader of one TOML table, internal to the config stage. Each rule on a
 // key is written once here; every error names the file, the key path, the value seen
 // and what was expected; keys that no reader asked for are rejected.
+#include <toml++/toml.h>
+
 #include <cstddef>
 #include <limits>
 #include <map>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <toml++/toml.h>
 
 namespace taxidyn::config {
 
@@ -86,14 +86,13 @@ class TableReader {
   const toml::node* take(std::string_view key);
   const toml::table* subtable(std::string_view key, std::string_view what);
   [[noreturn]] void raise(const std::string& key_path, const std::string& message) const;
-  [[noreturn]] void wrongType(std::string_view key, const toml::node& node,
-                              std::string_view expected) const;
+  [[noreturn]] void wrongType(std::string_view key, const toml::node& node, std::string_view expected) const;
   double checkedReal(std::string_view key, const toml::node& node, Quantity q) const;
   int checkedInteger(const std::string& key_path, const toml::node& node, int lo, int hi,
                      std::string_view what) const;
 
   const toml::table& table_;
-  std::string path_;                // key path of this table, "" for the root
+  std::string path_;  // key path of this table, "" for the root
   const Source& source_;
   std::vector<std::string> known_;  // keys asked for, in the order asked
 };

@@ -31,8 +31,10 @@ std::string referenceText() {
 std::string edited(const std::string& from, const std::string& to) {
   std::string text = referenceText();
   const auto at = text.find(from);
-  if (at == std::string::npos) ADD_FAILURE() << "reference config has no '" << from << "'";
-  else text.replace(at, from.size(), to);
+  if (at == std::string::npos)
+    ADD_FAILURE() << "reference config has no '" << from << "'";
+  else
+    text.replace(at, from.size(), to);
   return text;
 }
 
@@ -234,8 +236,8 @@ TEST(Validation, EachBadConfigNamesItsKeyAndTheExpectation) {
        "non-negative"},
       {"damping ratio 1", "damping = 0.02 ", "damping = 1.0 ", "structure.damping", "damping ratio"},
       {"typo in optional key", "damping = 0.02 ", "dampign = 0.02 ", "structure.dampign", "damping"},
-      {"typo in required key", "tire_stiffness = 6000.0", "tire_stifness = 6000.0", "gear.nose.tire_stiffness",
-       "tire_stifness"},
+      {"typo in required key", "tire_stiffness = 6000.0", "tire_stifness = 6000.0",
+       "gear.nose.tire_stiffness", "tire_stifness"},
       {"unknown top-level table", "[motion]", "[extra]\nfoo = 1\n[motion]", "extra", "unknown key"},
       {"gear off the beam", main, "[gear.main]\nnode = 14", "gear.main.node", "1..13"},
       {"gear node 0", main, "[gear.main]\nnode = 0", "gear.main.node", "1..13"},
@@ -263,11 +265,13 @@ TEST(Validation, EachBadConfigNamesItsKeyAndTheExpectation) {
       {"cut aft of the last node", "[cut.M4_aft]\nnode = 4", "[cut.M4_aft]\nnode = 13", "cut.M4_aft.side",
        "\"fore\""},
       {"bad feature type", "type = \"am2\"", "type = \"bump\"", "runway.mat.type", "\"cosine\""},
-      {"key of another feature type", "type = \"am2\"", "type = \"step\"", "runway.mat.length", "unknown key"},
+      {"key of another feature type", "type = \"am2\"", "type = \"step\"", "runway.mat.length",
+       "unknown key"},
       {"ramps longer than the mat", "ramp = 48.0", "ramp = 500.0", "runway.mat.ramp", "half"},
       {"unknown gear channel", "\"stroke\"]", "\"stroke\", \"speed\"]", "output.gear_channels[3]",
        "\"stroke_rate\""},
-      {"repeated gear channel", "\"stroke\"]", "\"stroke\", \"stroke\"]", "output.gear_channels[3]", "repeats"},
+      {"repeated gear channel", "\"stroke\"]", "\"stroke\", \"stroke\"]", "output.gear_channels[3]",
+       "repeats"},
       {"unknown recovery", "recovery = [\"md\", \"fs\"]", "recovery = [\"md\", \"ma\"]", "output.recovery[1]",
        "\"fs\""},
       {"output node off the beam", "acceleration_nodes = []", "acceleration_nodes = [14]",
@@ -338,9 +342,8 @@ TEST(Overrides, SetValuesBeforeValidation) {
 }
 
 TEST(Overrides, CreateMissingTables) {
-  const RunConfig c = loadConfig(
-      kReference, {"runway.bump.type=cosine", "runway.bump.start=100", "runway.bump.length=50",
-                   "runway.bump.height=-0.5"});
+  const RunConfig c = loadConfig(kReference, {"runway.bump.type=cosine", "runway.bump.start=100",
+                                              "runway.bump.length=50", "runway.bump.height=-0.5"});
   ASSERT_EQ(c.runway.size(), 2u);
   EXPECT_EQ(c.runway[0].name, "bump");
   const auto* bump = std::get_if<runway::CosineBumpParams>(&c.runway[0].params);
@@ -382,7 +385,8 @@ TEST(Overrides, MalformedOverridesAreRejected) {
 }
 
 TEST(Tabulated, CsvIsReadRelativeToTheConfig) {
-  const std::string feature = "[runway.rough]\ntype = \"table\"\nfile = \"bump.csv\"\nscale = 2\noffset = 100.0\n";
+  const std::string feature =
+      "[runway.rough]\ntype = \"table\"\nfile = \"bump.csv\"\nscale = 2\noffset = 100.0\n";
   const RunConfig c = parseConfig(referenceText() + feature, kDataDir + "/virtual.toml");
   ASSERT_EQ(c.runway.size(), 2u);
   EXPECT_EQ(c.runway[1].name, "rough");

@@ -1,0 +1,161 @@
+// The command line as users call it: exit statuses, messages, streamed output.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int status;       // exit status
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+fs::path scratch() {
+  const fs::path d = fs::path(::testing::TempDir()) /
+                     ("taxidyn_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+  fs::create_directories(d);
+  return d;
+}
+
+Result taxidyn(const std::string& args) {
+  const fs::path d = scratch();
+  const std::string cmd = std::string(TAXIDYN_BINARY) + " " + args + " >" + (d / "stdout").string() +
+                          " 2>" + (d / "stderr").string();
+  const int rc = std::system(cmd.c_str());
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(d / "stdout"), slurp(d / "stderr")};
+}
+
+std::string reference() { return std::string(TAXIDYN_SOURCE_DIR) + "/configs/reference-beam-am2.toml"; }
+
+// The reference config with one line replaced (or removed when `to` is empty).
+fs::path editedConfig(const std::string& from, const std::string& to) {
+  std::string text = slurp(reference());
+  const size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  text.replace(at, from.size(), to);
+  const fs::path p = scratch() / "bad.toml";
+  std::ofstream(p) << text;
+  return p;
+}
+
+int lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+}  // namespace
+
+TEST(Cli, RunStreamsTheTwelveChannelsOfTheReferenceToStdout) {
+  const Result r = taxidyn("run " + reference() + " --set analysis.th_modes=14 -q -o -");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string header = r.out.substr(0, r.out.find('\n'));
+  EXPECT_EQ(header,
+            "time,nose.strut_force,main.strut_force,nose.tire_force,main.tire_force,nose.stroke,"
+            "main.stroke,M4_aft.md,M4_aft.fs,V5_aft.md,V5_aft.fs,V9_fore.md,V9_fore.fs");
+  EXPECT_EQ(lines(r.out), 1 + 5001);  // 10 s at output_dt = 0.002, both ends
+  EXPECT_EQ(r.err, "");               // -q: nothing on stderr
+  EXPECT_EQ(r.out.find("nan"), std::string::npos);
+}
+
+TEST(Cli, SummaryRecordsPeaksAtEveryStepAndRunFacts) {
+  const fs::path d = scratch();
+  const Result r = taxidyn("run " + reference() + " -q -o " + (d / "o.csv").string() + " --summary " +
+                           (d / "s.json").string() + " --set analysis.th_modes=14");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string s = slurp(d / "s.json");
+  EXPECT_NE(s.find("\"complete\": true"), std::string::npos);
+  EXPECT_NE(s.find("\"th_modes\": 14"), std::string::npos);
+  EXPECT_NE(s.find("\"steps\": 40000"), std::string::npos);
+  EXPECT_NE(s.find("\"main.strut_force\": {\"static\": "), std::string::npos);
+  // A peak time on the integration grid but off the output grid proves it is taken at every step.
+  EXPECT_NE(s.find("\"t_max\""), std::string::npos);
+  EXPECT_TRUE(fs::exists(d / "o.csv"));
+  EXPECT_FALSE(fs::exists(d / ("o.csv.tmp")));
+}
+
+TEST(Cli, ModesListsAllTwentySixWithFrequencies) {
+  const Result r = taxidyn("modes " + reference());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(lines(r.out), 27);
+  EXPECT_NE(r.out.find("3,flexible,0.385"), std::string::npos);
+  EXPECT_NE(r.out.find("1,bounce,0,143.22"), std::string::npos);
+}
+
+TEST(Cli, StaticPrintsGearLoadsFromRigidBodyStatics) {
+  const Result r = taxidyn("static " + reference());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("nose,15798.85714285714"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("main,39497.14285714285"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("V9_fore.fs,21065.1428571428"), std::string::npos) << r.out;
+}
+
+TEST(Cli, CheckAcceptsTheReferenceConfig) {
+  EXPECT_EQ(taxidyn("check " + reference()).status, 0);
+}
+
+struct BadCase {
+  const char* name;
+  const char* from;  // text of the reference config to replace
+  const char* to;
+  const char* key;   // the key path the message must name
+};
+
+class CliBadConfig : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(CliBadConfig, ExitsWithStatusTwoNamingFileAndKey) {
+  const BadCase& c = GetParam();
+  const fs::path cfg = editedConfig(c.from, c.to);
+  const fs::path out = scratch() / "never.csv";
+  const Result r = taxidyn("run " + cfg.string() + " -q -o " + out.string());
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find(cfg.string()), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(c.key), std::string::npos) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;  // one clear line
+  EXPECT_EQ(r.out, "");
+  EXPECT_FALSE(fs::exists(out)) << "no output file for a bad config";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, CliBadConfig,
+    ::testing::Values(
+        BadCase{"MissingKey", "tire_stiffness = 15000.0", "", "gear.main.tire_stiffness"},
+        BadCase{"WrongType", "speed = 528.0", "speed = \"fast\"", "motion.speed"},
+        BadCase{"NegativeMass", "unsprung_weight = 300.0", "unsprung_weight = -300.0", "gear.nose.unsprung_weight"},
+        BadCase{"UnknownKey", "output_dt = 0.002", "output_dtt = 0.002", "analysis.output_dtt"},
+        BadCase{"GearOffTheBeam", "node = 9\n", "node = 14\n", "gear.main.node"},
+        BadCase{"OutputDtNotAMultiple", "output_dt = 0.002", "output_dt = 0.0021", "analysis.output_dt"},
+        BadCase{"NonFinite", "ei = 2.9e9", "ei = nan", "structure.ei"},
+        BadCase{"SyntaxError", "[motion]", "[motion", "line"}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+TEST(Cli, BadOverrideNamesTheKey) {
+  const Result r = taxidyn("run " + reference() + " -q --set gear.main.stroke=-1 -o -");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("gear.main.stroke"), std::string::npos) << r.err;
+}
+
+TEST(Cli, MissingConfigFileIsAConfigError) {
+  const Result r = taxidyn("run /nonexistent/x.toml -q -o -");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("/nonexistent/x.toml"), std::string::npos) << r.err;
+}
+
+TEST(Cli, UnknownSubcommandIsAUsageError) {
+  EXPECT_EQ(taxidyn("fly").status, 1);
+}
