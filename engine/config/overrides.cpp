@@ -78,11 +78,8 @@ void applyOverrides(toml::table& root, const std::vector<std::string>& overrides
     if (v.is_table()) throw ConfigError(kSet, s, "got a table; expected a scalar or array VALUE");
 
     toml::table& parent = parentTable(root, parts, s, source);
-    const std::string path = [&] {
-      std::string p;
-      for (const std::string& part : parts) p = joinKey(p, part);
-      return p;
-    }();
+    std::string path;  // as validation messages will name it
+    for (const std::string& part : parts) path = joinKey(path, part);
     if (const toml::node* old = parent.get(parts.back()); old && old->is_table())
       throw ConfigError(kSet, s, path + " is a table; expected KEY to name a value inside it");
     parent.insert_or_assign(parts.back(), v);

@@ -79,6 +79,12 @@ const char* typeName(const toml::node& node) {
   }
 }
 
+// A value of the wrong type, with its type: "12" (a string).
+std::string typedText(const toml::node& node) {
+  const std::string got = describe(node), type = typeName(node);
+  return got == type ? got : got + " (" + type + ")";
+}
+
 std::string signText(Quantity q) {
   std::string s = q.sign == Sign::Positive      ? "a positive number"
                   : q.sign == Sign::NonNegative ? "a non-negative number"
@@ -188,9 +194,7 @@ void TableReader::missing(std::string_view key, std::string_view expected) const
 }
 
 void TableReader::wrongType(std::string_view key, const toml::node& node, std::string_view expected) const {
-  const std::string got = describe(node);
-  const std::string type = typeName(node);
-  fail(key, got == type ? got : got + " (" + type + ")", expected);
+  fail(key, typedText(node), expected);
 }
 
 void TableReader::finish() const {
@@ -212,7 +216,7 @@ double TableReader::checkedReal(std::string_view key, const toml::node& node, Qu
     wrongType(key, node, signText(q));
   }
   if (!std::isfinite(v)) fail(key, describe(node), "a finite number");
-  if (std::abs(v) > kMaxMagnitude) fail(key, describe(node), "a number of magnitude below 1e15");
+  if (std::abs(v) > kMaxMagnitude) fail(key, describe(node), "a number of magnitude at most 1e50");
   const bool ok = q.sign == Sign::Positive ? v > 0 : q.sign == Sign::NonNegative ? v >= 0 : true;
   if (!ok) fail(key, describe(node), signText(q));
   return v;
@@ -232,11 +236,7 @@ double TableReader::real(std::string_view key, Quantity q, double fallback) {
 int TableReader::checkedInteger(const std::string& key_path, const toml::node& node, int lo, int hi,
                                 std::string_view what) const {
   const auto* i = node.as_integer();
-  if (!i) {
-    const std::string got = describe(node), type = typeName(node);
-    raise(key_path,
-          "got " + (got == type ? got : got + " (" + type + ")") + "; expected " + rangeText(lo, hi, what));
-  }
+  if (!i) raise(key_path, "got " + typedText(node) + "; expected " + rangeText(lo, hi, what));
   const std::int64_t v = i->get();
   if (v < lo || v > hi) raise(key_path, "got " + describe(node) + "; expected " + rangeText(lo, hi, what));
   return static_cast<int>(v);

@@ -30,7 +30,7 @@ struct Quantity {
 };
 
 // Largest magnitude accepted for a real key: larger values overflow downstream.
-inline constexpr double kMaxMagnitude = 1e15;
+inline constexpr double kMaxMagnitude = 1e50;  // room for any unit system (EI in N·mm² is ~1e17); 1e308 overflows downstream
 // Upper bound of integer keys without one of their own.
 inline constexpr int kNoLimit = std::numeric_limits<int>::max();
 

@@ -138,7 +138,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"WrongType", "speed = 528.0", "speed = \"fast\"", "motion.speed"},
         BadCase{"NegativeMass", "unsprung_weight = 300.0", "unsprung_weight = -300.0", "gear.nose.unsprung_weight"},
         BadCase{"UnknownKey", "output_dt = 0.002", "output_dtt = 0.002", "analysis.output_dtt"},
-        BadCase{"GearOffTheBeam", "node = 9\n", "node = 14\n", "gear.main.node"},
+        BadCase{"GearOffTheBeam", "x = 800.0                    # node 9\n", "x = 1400.0\n", "gear.main.x"},
         BadCase{"OutputDtNotAMultiple", "output_dt = 0.002", "output_dt = 0.0021", "analysis.output_dt"},
         BadCase{"NonFinite", "ei = 2.9e9", "ei = nan", "structure.ei"},
         BadCase{"SyntaxError", "[motion]", "[motion", "line"}),
@@ -158,4 +158,16 @@ TEST(Cli, MissingConfigFileIsAConfigError) {
 
 TEST(Cli, UnknownSubcommandIsAUsageError) {
   EXPECT_EQ(taxidyn("fly").status, 1);
+}
+
+TEST(Cli, UnstableStepStopsWithANumericalFaultNamingTimeAndGear) {
+  // 26 modes at dt = 0.004: ω·dt ≈ 3.7 for the highest mode, beyond RK4's stability limit.
+  const fs::path out = scratch() / "unstable.csv";
+  const Result r = taxidyn("run " + reference() + " -q --set analysis.th_modes=26 --set analysis.dt=0.004" +
+                           " --set analysis.output_dt=0.004 -o " + out.string());
+  EXPECT_EQ(r.status, 3) << r.err;
+  EXPECT_NE(r.err.find("numerical fault at t = "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("gear '"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("nan"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out)) << "a failed run leaves no file that looks complete";
 }

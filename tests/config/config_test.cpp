@@ -20,11 +20,22 @@ const std::string kSourceDir = TAXIDYN_SOURCE_DIR;
 const std::string kReference = kSourceDir + "/configs/reference-beam-am2.toml";
 const std::string kDataDir = kSourceDir + "/tests/config/data";
 
+// The reference config with its positions given by node (the edits below name nodes);
+// the file itself places them by x, which resolves to the same nodes.
 std::string referenceText() {
   std::ifstream in(kReference);
   std::ostringstream s;
   s << in.rdbuf();
-  return s.str();
+  std::string text = s.str();
+  const std::vector<std::pair<std::string, std::string>> by_node{
+      {"x = 100.0 ", "node = 2 "}, {"x = 800.0                    # node 9", "node = 9"},
+      {"x = 300.0                    # node 4", "node = 4"}, {"x = 400.0                    # node 5", "node = 5"},
+      {"x = 800.0                    # node 9", "node = 9"}};
+  for (const auto& [from, to] : by_node) {
+    const size_t at = text.find(from);
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  }
+  return text;
 }
 
 // The reference text with the first `from` replaced by `to` (which must be there).
@@ -165,7 +176,7 @@ TEST(NodePosition, XOnANodeGivesThatNode) {
     EXPECT_EQ(c.gears[1].name, "main");
     EXPECT_EQ(c.gears[1].node, 8);
   }
-  const RunConfig c = parseConfig(edited("[cut.M4_aft]\nnode = 4", "[cut.M4_aft]\nx = 300.0"), "ref.toml");
+  const RunConfig c = parseConfig(edited("[cut.M4_aft]                 # moment at coordinate 4\nnode = 4", "[cut.M4_aft]\nx = 300.0"), "ref.toml");
   EXPECT_EQ(c.cuts[0].node, 3);
 }
 
@@ -256,13 +267,13 @@ TEST(Validation, EachBadConfigNamesItsKeyAndTheExpectation) {
       {"nan", "ei = 2.9e9", "ei = nan", "structure.ei", "finite"},
       {"inf", "speed = 528.0", "speed = inf", "motion.speed", "finite"},
       {"-inf start", "start = 0.0 ", "start = -inf ", "motion.start", "finite"},
-      {"1e308", "air_volume = 288.0", "air_volume = 1e308", "gear.main.air_volume", "1e15"},
+      {"1e308", "air_volume = 288.0", "air_volume = 1e308", "gear.main.air_volume", "1e50"},
       {"bad method", "method = \"time-history\"", "method = \"hybird\"", "analysis.method", "\"hybrid\""},
       {"bad side", "side = \"aft\"", "side = \"sideways\"", "cut.M4_aft.side", "\"fore\""},
       {"bad load", "load = \"moment\"", "load = \"torque\"", "cut.M4_aft.load", "\"shear\""},
       {"cut fore of node 1", "node = 9\nside = \"fore\"", "node = 1\nside = \"fore\"", "cut.V9_fore.side",
        "\"aft\""},
-      {"cut aft of the last node", "[cut.M4_aft]\nnode = 4", "[cut.M4_aft]\nnode = 13", "cut.M4_aft.side",
+      {"cut aft of the last node", "[cut.M4_aft]                 # moment at coordinate 4\nnode = 4", "[cut.M4_aft]\nnode = 13", "cut.M4_aft.side",
        "\"fore\""},
       {"bad feature type", "type = \"am2\"", "type = \"bump\"", "runway.mat.type", "\"cosine\""},
       {"key of another feature type", "type = \"am2\"", "type = \"step\"", "runway.mat.length",
@@ -294,6 +305,11 @@ TEST(Validation, SyntaxErrorNamesTheLine) {
   EXPECT_EQ(e.file(), "ref.toml");
   EXPECT_EQ(e.key().rfind("line " + std::to_string(lineOf(text, "weight = =")) + ", column", 0), 0u)
       << e.what();
+}
+
+TEST(Validation, MagnitudeLimitIs1e50Inclusive) {
+  EXPECT_EQ(parseConfig(edited("ei = 2.9e9", "ei = 1e50"), "ref.toml").beam.ei, 1e50);
+  EXPECT_EQ(errorOf(edited("ei = 2.9e9", "ei = 1.000001e50")).key(), "structure.ei");
 }
 
 TEST(Validation, NoGearsIsAnError) {
@@ -359,6 +375,11 @@ TEST(Overrides, BadValuesAreReportedByValidation) {
   EXPECT_EQ(e.key(), "gear.main.stroke");
   EXPECT_NE(std::string(e.what()).find("got -1; expected a positive number"), std::string::npos) << e.what();
   EXPECT_NE(std::string(e.what()).find("command line"), std::string::npos) << e.what();
+
+  // A value that is not TOML becomes a string, which validation then refuses.
+  const ConfigError bare = errorOf(referenceText(), {"motion.speed=60O"});
+  EXPECT_EQ(bare.key(), "motion.speed");
+  EXPECT_NE(std::string(bare.what()).find("got \"60O\" (a string)"), std::string::npos) << bare.what();
 
   const ConfigError typo = errorOf(referenceText(), {"gear.mian.stroke=5"});
   EXPECT_EQ(typo.key(), "gear.mian.node") << typo.what();

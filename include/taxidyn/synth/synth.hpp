@@ -1,0 +1,73 @@
+#pragma once
+// Exact windowed modal synthesis (architecture: "Exact windowed synthesis"): the
+// linear response of m modes to input forces known at the samples, one window at a
+// time, by the plain recurrence or by FFT convolution with a carried state.
+#include <fftw3.h>
+
+#include <Eigen/Dense>
+#include <vector>
+
+#include "taxidyn/stream/chunk.hpp"
+#include "taxidyn/synth/mode_recurrence.hpp"
+
+namespace taxidyn::synth {
+
+enum class Backend { Recurrence, Fft };
+const char* backendName(Backend b);  // "recurrence" / "fft"
+
+// The linear modes and how the inputs drive them.
+struct SynthParams {
+  Eigen::VectorXd omega;          // per mode [rad/time]
+  Eigen::VectorXd zeta;           // per mode [-]
+  Eigen::VectorXd gen_mass;       // per mode [mass]
+  Eigen::MatrixXd participation;  // modes × inputs: f_j = Σ_i P_ji·u_i [force per input force]
+  double dt = 0;                  // sample step [time]
+  int window = 0;                 // samples per window, ≥ 1
+  Backend backend = Backend::Recurrence;
+};
+
+// Copyable checkpoint at a window boundary.
+struct SynthState {
+  long step = 0;      // index of the next sample to synthesize [-]
+  Eigen::MatrixXd x;  // 2 × modes: [q; q̇] at sample step−1 (increments)
+  Eigen::VectorXd f;  // modal force at sample step−1 [force]
+};
+
+class Synth {
+ public:
+  explicit Synth(SynthParams p);
+  ~Synth();
+  Synth(const Synth&) = delete;
+  Synth& operator=(const Synth&) = delete;
+
+  int modes() const { return m_; }
+  int inputs() const { return static_cast<int>(p_.participation.cols()); }
+  SynthState initialState() const;  // at rest at sample 0
+  const std::vector<ModeRecurrence>& recurrences() const { return rec_; }
+
+  // `u`: input force increments (columns = inputs) for samples st.step … ; writes
+  // `out` (columns q, q̇, q̈, each m wide, increments) for the same rows.
+  void process(SynthState& st, const stream::Chunk& u, stream::Chunk& out);
+
+ private:
+  void modalForces(const stream::Chunk& u);
+  void processRecurrence(SynthState& st, int rows, stream::Chunk& out);
+  void processFft(SynthState& st, int rows, stream::Chunk& out);
+  void accelerations(int rows, stream::Chunk& out) const;
+
+  SynthParams p_;
+  int m_;
+  std::vector<ModeRecurrence> rec_;
+  Eigen::VectorXd c_, k_, minv_;  // 2ζω, ω², 1/M
+  stream::RowMatrix f_;           // window × modes: modal forces of the current window
+  // FFT backend: size n_ ≥ 2·window, spectra of the truncated impulse responses.
+  int n_ = 0;
+  int nc_ = 0;                    // n_/2 + 1 complex bins
+  fftw_plan fwd_ = nullptr, inv_ = nullptr;
+  double* rbuf_ = nullptr;        // n_ reals
+  fftw_complex* cbuf_ = nullptr;  // nc_ complex
+  std::vector<fftw_complex*> uspec_;  // per input, nc_ bins of its window spectrum
+  std::vector<fftw_complex*> hq_, hv_;  // per mode, response spectra of q and q̇ (÷ n_)
+};
+
+}  // namespace taxidyn::synth
