@@ -6,7 +6,7 @@ namespace taxidyn::synth {
 
 ModeRecurrence discretize(double omega, double zeta, double gen_mass, double h) {
   ModeRecurrence r;
-  if (omega == 0.0 && zeta == 0.0) {
+  if (omega == 0.0) {  // ζω = 0 too
     // Rigid mode: double integration of a linear force, exactly.
     r.a << 1.0, h, 0.0, 1.0;
     r.b0 << h * h / 3.0 / gen_mass, h / 2.0 / gen_mass;
@@ -20,7 +20,11 @@ ModeRecurrence discretize(double omega, double zeta, double gen_mass, double h) 
   s(1, 1) = -2.0 * zeta * omega;
   s(1, 2) = 1.0 / gen_mass;
   s(2, 3) = 1.0;
-  const Eigen::Matrix4d e = (s * h).exp();
+  // Balance first (z' = D z makes every entry of order ω): unbalanced, the ω² entry
+  // costs expm's scaling and squaring ~1e-11 of accuracy.
+  const Eigen::Vector4d d(omega, 1.0, gen_mass * omega, gen_mass * omega * omega);
+  const Eigen::Matrix4d sb = d.asDiagonal() * s * d.cwiseInverse().asDiagonal();
+  const Eigen::Matrix4d e = d.cwiseInverse().asDiagonal() * (sb * h).exp() * d.asDiagonal();
   // x_{n+1} = E11 x_n + E12 f_n + E13 (f_{n+1} − f_n)/h.
   r.a = e.topLeftCorner<2, 2>();
   const Eigen::Vector2d e12 = e.block<2, 1>(0, 2);

@@ -52,7 +52,7 @@ class Synth {
  private:
   void modalForces(const stream::Chunk& u);
   void processRecurrence(SynthState& st, int rows, stream::Chunk& out);
-  void processFft(SynthState& st, int rows, stream::Chunk& out);
+  void processFft(SynthState& st, const stream::Chunk& u, stream::Chunk& out);
   void accelerations(int rows, stream::Chunk& out) const;
 
   SynthParams p_;

@@ -1,0 +1,179 @@
+#include "taxidyn/synth/synth.hpp"
+
+#include <stdexcept>
+
+namespace taxidyn::synth {
+
+const char* backendName(Backend b) { return b == Backend::Fft ? "fft" : "recurrence"; }
+
+namespace {
+
+// Smallest 5-smooth integer ≥ n (as fast for FFTW as a power of two).
+int smoothSize(int n) {
+  for (int k = n;; ++k) {
+    int r = k;
+    for (int p : {2, 3, 5}) {
+      while (r % p == 0) r /= p;
+    }
+    if (r == 1) return k;
+  }
+}
+
+fftw_complex* newSpectrum(int n) {
+  auto* p = static_cast<fftw_complex*>(fftw_malloc(sizeof(fftw_complex) * n));
+  if (!p) throw std::bad_alloc();
+  return p;
+}
+
+}  // namespace
+
+Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.size())) {
+  for (int j = 0; j < m_; ++j) {
+    rec_.push_back(discretize(p_.omega(j), p_.zeta(j), p_.gen_mass(j), p_.dt));
+  }
+  c_ = 2.0 * p_.zeta.cwiseProduct(p_.omega);
+  k_ = p_.omega.cwiseProduct(p_.omega);
+  minv_ = p_.gen_mass.cwiseInverse();
+  f_.setZero(p_.window, m_);
+  if (p_.backend != Backend::Fft) return;
+
+  // FFT of size ≥ 2L: the window's linear convolution with an L-sample impulse
+  // response does not wrap round.
+  const int L = p_.window;
+  n_ = smoothSize(2 * L);
+  nc_ = n_ / 2 + 1;
+  rbuf_ = static_cast<double*>(fftw_malloc(sizeof(double) * n_));
+  cbuf_ = newSpectrum(nc_);
+  if (!rbuf_) throw std::bad_alloc();
+  fwd_ = fftw_plan_dft_r2c_1d(n_, rbuf_, cbuf_, FFTW_MEASURE);
+  inv_ = fftw_plan_dft_c2r_1d(n_, cbuf_, rbuf_, FFTW_MEASURE);
+  for (int i = 0; i < inputs(); ++i) uspec_.push_back(newSpectrum(nc_));
+
+  // Impulse responses of the discrete system: h_0 = B1, h_1 = B0 + A·B1, h_{k+1} = A·h_k.
+  for (int j = 0; j < m_; ++j) {
+    const ModeRecurrence& r = rec_[j];
+    for (int comp = 0; comp < 2; ++comp) {
+      Eigen::Vector2d h = r.b1;
+      for (int k = 0; k < n_; ++k) rbuf_[k] = 0.0;
+      for (int k = 0; k < L; ++k) {
+        rbuf_[k] = h(comp);
+        h = k == 0 ? Eigen::Vector2d(r.b0 + r.a * r.b1) : Eigen::Vector2d(r.a * h);
+      }
+      fftw_execute_dft_r2c(fwd_, rbuf_, cbuf_);
+      fftw_complex* dst = newSpectrum(nc_);
+      for (int k = 0; k < nc_; ++k) {  // the inverse transform is unnormalized
+        dst[k][0] = cbuf_[k][0] / n_;
+        dst[k][1] = cbuf_[k][1] / n_;
+      }
+      (comp == 0 ? hq_ : hv_).push_back(dst);
+    }
+  }
+}
+
+Synth::~Synth() {
+  for (auto* v : {&uspec_, &hq_, &hv_}) {
+    for (fftw_complex* s : *v) fftw_free(s);
+  }
+  if (fwd_) fftw_destroy_plan(fwd_);
+  if (inv_) fftw_destroy_plan(inv_);
+  fftw_free(rbuf_);
+  fftw_free(cbuf_);
+}
+
+SynthState Synth::initialState() const {
+  return {0, Eigen::MatrixXd::Zero(2, m_), Eigen::VectorXd::Zero(m_)};
+}
+
+void Synth::modalForces(const stream::Chunk& u) {
+  const int ni = inputs();
+  for (int i = 0; i < u.rows; ++i) {
+    for (int j = 0; j < m_; ++j) {
+      double f = 0.0;
+      for (int g = 0; g < ni; ++g) f += p_.participation(j, g) * u.data(i, g);
+      f_(i, j) = f;
+    }
+  }
+}
+
+void Synth::process(SynthState& st, const stream::Chunk& u, stream::Chunk& out) {
+  const int rows = u.rows;
+  out.first_step = st.step;
+  out.rows = rows;
+  modalForces(u);
+  if (p_.backend == Backend::Fft) {
+    processFft(st, u, out);
+  } else {
+    processRecurrence(st, rows, out);
+  }
+  accelerations(rows, out);
+  // Carry the last sample's state and force into the next window.
+  for (int j = 0; j < m_; ++j) {
+    st.x(0, j) = out.data(rows - 1, j);
+    st.x(1, j) = out.data(rows - 1, m_ + j);
+    st.f(j) = f_(rows - 1, j);
+  }
+  st.step += rows;
+}
+
+void Synth::processRecurrence(SynthState& st, int rows, stream::Chunk& out) {
+  for (int j = 0; j < m_; ++j) {
+    const ModeRecurrence& r = rec_[j];
+    // The first sample: at rest at the start of the run, else one step from the carry.
+    Eigen::Vector2d x = Eigen::Vector2d::Zero();
+    if (st.step > 0) x = r.a * st.x.col(j) + r.b0 * st.f(j) + r.b1 * f_(0, j);
+    for (int i = 0;; ++i) {
+      out.data(i, j) = x(0);
+      out.data(i, m_ + j) = x(1);
+      if (i + 1 == rows) break;
+      x = r.a * x + r.b0 * f_(i, j) + r.b1 * f_(i + 1, j);
+    }
+  }
+}
+
+void Synth::processFft(SynthState& st, const stream::Chunk& u, stream::Chunk& out) {
+  const int rows = u.rows;
+  const int ni = inputs();
+  // Spectra of the window's input forces, zero-padded to n_.
+  for (int g = 0; g < ni; ++g) {
+    for (int i = 0; i < rows; ++i) rbuf_[i] = u.data(i, g);
+    for (int i = rows; i < n_; ++i) rbuf_[i] = 0.0;
+    fftw_execute_dft_r2c(fwd_, rbuf_, uspec_[g]);
+  }
+  for (int j = 0; j < m_; ++j) {
+    const ModeRecurrence& r = rec_[j];
+    // Free response starts from x̃: x_k = A^k·x̃ + (h * f)_k within the window.
+    const Eigen::Vector2d x0 = st.step > 0 ? Eigen::Vector2d(r.a * st.x.col(j) + r.b0 * st.f(j))
+                                           : Eigen::Vector2d(-r.b1 * f_(0, j));
+    for (int comp = 0; comp < 2; ++comp) {
+      // Zero-state response: modal force spectrum times the response spectrum.
+      const fftw_complex* h = comp == 0 ? hq_[j] : hv_[j];
+      for (int k = 0; k < nc_; ++k) {
+        double fr = 0.0, fi = 0.0;
+        for (int g = 0; g < ni; ++g) {
+          fr += p_.participation(j, g) * uspec_[g][k][0];
+          fi += p_.participation(j, g) * uspec_[g][k][1];
+        }
+        cbuf_[k][0] = h[k][0] * fr - h[k][1] * fi;
+        cbuf_[k][1] = h[k][0] * fi + h[k][1] * fr;
+      }
+      fftw_execute_dft_c2r(inv_, cbuf_, rbuf_);
+      Eigen::Vector2d xf = x0;
+      const int col = comp * m_ + j;
+      for (int i = 0; i < rows; ++i) {
+        out.data(i, col) = rbuf_[i] + xf(comp);
+        xf = r.a * xf;
+      }
+    }
+  }
+}
+
+void Synth::accelerations(int rows, stream::Chunk& out) const {
+  for (int i = 0; i < rows; ++i) {
+    for (int j = 0; j < m_; ++j) {
+      out.data(i, 2 * m_ + j) =
+          minv_(j) * f_(i, j) - c_(j) * out.data(i, m_ + j) - k_(j) * out.data(i, j);
+    }
+  }
+}
+
+}  // namespace taxidyn::synth
