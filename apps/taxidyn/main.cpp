@@ -72,13 +72,19 @@ void writeTextFile(const std::string& path, const std::string& text) {
   }
 }
 
-std::string factsJson(const config::RunConfig& cfg, const run::RunStats& st) {
+std::string factsJson(const config::RunConfig& cfg, const run::Simulation& sim,
+                      const run::RunStats& st) {
   std::string f;
   auto num = [&](const char* k, double v) { f += std::string("  \"") + k + "\": " + shortest(v) + ",\n"; };
   f += "  \"complete\": true,\n";
   f += "  \"config\": \"" + cfg.file + "\",\n";
   f += std::string("  \"method\": \"") + config::methodName(cfg.analysis.method) + "\",\n";
   num("th_modes", cfg.analysis.th_modes);
+  if (cfg.analysis.method == config::Method::Hybrid) {
+    num("fd_modes", cfg.analysis.fd_modes);
+    f += std::string("  \"synth\": \"") + synth::backendName(sim.synthBackend()) + "\",\n";
+    num("window", cfg.analysis.window);
+  }
   num("dt", cfg.analysis.dt);
   num("output_dt", cfg.analysis.output_dt);
   num("duration", cfg.motion.duration);
@@ -95,9 +101,16 @@ int cmdRun(const Options& o) {
   const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
   const run::Model model = run::buildModel(cfg);
   run::Simulation sim(model);
-  spdlog::info("{}: {} with {} modes, dt = {}, {} steps, {} channels", cfg.file,
-               config::methodName(cfg.analysis.method), cfg.analysis.th_modes,
-               shortest(cfg.analysis.dt), sim.totalSteps(), sim.channelNames().size());
+  if (cfg.analysis.method == config::Method::Hybrid) {
+    spdlog::info("{}: hybrid, {}-mode time history, {}-mode synthesis ({}), dt = {}, {} steps, {} channels",
+                 cfg.file, cfg.analysis.th_modes, cfg.analysis.fd_modes,
+                 synth::backendName(sim.synthBackend()), shortest(cfg.analysis.dt), sim.totalSteps(),
+                 sim.channelNames().size());
+  } else {
+    spdlog::info("{}: time history with {} modes, dt = {}, {} steps, {} channels", cfg.file,
+                 cfg.analysis.th_modes, shortest(cfg.analysis.dt), sim.totalSteps(),
+                 sim.channelNames().size());
+  }
   stream::CsvSink csv(o.output);
   stream::Summary summary(sim.channelNames(), sim.staticValues());
   run::RunStats st;
@@ -105,7 +118,7 @@ int cmdRun(const Options& o) {
     ProgressBar bar(!o.quiet);
     st = sim.run({&csv}, &summary, [&](double t, double d) { bar(t, d); });
   }
-  if (!o.summary.empty()) writeTextFile(o.summary, summary.json(factsJson(cfg, st)));
+  if (!o.summary.empty()) writeTextFile(o.summary, summary.json(factsJson(cfg, sim, st)));
   spdlog::info("done: {} steps in {:.3f} s, peak RSS {:.1f} MB", st.steps, st.wall_seconds,
                st.peak_rss_bytes / 1048576.0);
   return kExitOk;

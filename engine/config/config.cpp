@@ -238,6 +238,9 @@ AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam
     r.fail("output_dt", r.seen("output_dt", a.output_dt), "at least dt = " + shortest(a.dt) + " [time]");
   a.output_stride = outputStride(r, a.dt, a.output_dt);
   a.window = r.integer("window", 16, kNoLimit, "a window length in samples", a.window);
+  const SynthChoice synths[] = {SynthChoice::Auto, SynthChoice::Fft, SynthChoice::Recurrence};
+  a.synth = synths[r.choice("synth", {synthChoiceName(synths[0]), synthChoiceName(synths[1]),
+                                      synthChoiceName(synths[2])}, 0)];
   r.finish();
   return a;
 }
@@ -341,6 +344,15 @@ std::string readFile(const std::string& path) {
 }  // namespace
 
 const char* methodName(Method m) { return m == Method::Hybrid ? "hybrid" : "time-history"; }
+
+const char* synthChoiceName(SynthChoice s) {
+  switch (s) {
+    case SynthChoice::Fft: return "fft";
+    case SynthChoice::Recurrence: return "recurrence";
+    case SynthChoice::Auto: break;
+  }
+  return "auto";
+}
 
 RunConfig parseConfig(const std::string& toml_text, const std::string& name,
                       const std::vector<std::string>& overrides) {

@@ -8,10 +8,6 @@
 namespace taxidyn::run {
 
 Model buildModel(const config::RunConfig& cfg) {
-  if (cfg.analysis.method == config::Method::Hybrid) {
-    throw ConfigError(cfg.file, "analysis.method",
-                      "\"hybrid\" is not available in this version; expected \"time-history\"");
-  }
   structure::Beam beam(cfg.beam);
   Model m{cfg, structure::buildModalModel(beam), {}, runway::Profile(cfg.runway)};
   try {
@@ -40,14 +36,42 @@ const char* gearUnit(loads::GearQuantity q) {
   return "";
 }
 
+synth::Backend chooseBackend(config::SynthChoice c) {
+  // Measured (bench/): the per-mode FFT costs more per mode-sample than the plain
+  // recurrence at every window length, so auto takes the recurrence.
+  return c == config::SynthChoice::Fft ? synth::Backend::Fft : synth::Backend::Recurrence;
+}
+
+synth::SynthParams synthParams(const structure::ModalModel& modes,
+                               const std::vector<gear::GearParams>& gears,
+                               const config::AnalysisParams& a, synth::Backend backend) {
+  // The flexible modes (index 2 on); the rigid ones come from the time history.
+  const int mf = modes.modes() - 2;
+  synth::SynthParams p;
+  p.omega = modes.omega.tail(mf);
+  p.zeta = modes.zeta.tail(mf);
+  p.gen_mass = modes.gen_mass.tail(mf);
+  p.participation.resize(mf, static_cast<int>(gears.size()));
+  for (size_t g = 0; g < gears.size(); ++g) {
+    p.participation.col(static_cast<int>(g)) = modes.wRow(gears[g].node).tail(mf).transpose();
+  }
+  p.dt = a.dt;
+  p.window = a.window;
+  p.backend = backend;
+  return p;
+}
+
 }  // namespace
 
 Simulation::Simulation(const Model& model)
     : m_(model),
+      hybrid_(model.cfg.analysis.method == config::Method::Hybrid),
       th_modes_(model.modes.truncated(model.cfg.analysis.th_modes)),
+      load_modes_(model.modes.truncated(hybrid_ ? model.cfg.analysis.fd_modes
+                                                : model.cfg.analysis.th_modes)),
       th_(th_modes_, model.cfg.gears, model.statics, model.runway, model.cfg.motion,
           model.cfg.analysis.dt),
-      loads_(th_modes_, gearNodes(model.cfg.gears), model.cfg.cuts, model.cfg.output),
+      loads_(load_modes_, gearNodes(model.cfg.gears), model.cfg.cuts, model.cfg.output),
       gear_q_(model.cfg.output.gear_channels) {
   const auto& cfg = model.cfg;
   // Channels: gear quantities grouped by quantity, gears fore to aft; then loads.
@@ -63,23 +87,38 @@ Simulation::Simulation(const Model& model)
   n_samples_ = static_cast<long>(std::floor(cfg.motion.duration / cfg.analysis.dt + 1e-9)) + 1;
   const int w = cfg.analysis.window;
   const int ng = static_cast<int>(cfg.gears.size());
+  const int pl = load_modes_.modes();
   modal_ = stream::Chunk(w, 3 * th_.modes(), cfg.analysis.dt);
   gear_ = stream::Chunk(w, 4 * ng, cfg.analysis.dt);
   out_ = stream::Chunk(w, static_cast<int>(names_.size()), cfg.analysis.dt);
+  for (int g = 0; g < ng; ++g) {
+    fs0_.push_back(gear::strutForce(cfg.gears[g], model.statics.gears[g].stroke, 0.0).total());
+  }
+  if (hybrid_) {
+    backend_ = chooseBackend(cfg.analysis.synth);
+    synth_ = std::make_unique<synth::Synth>(synthParams(load_modes_, cfg.gears, cfg.analysis, backend_));
+    u_ = stream::Chunk(w, ng, cfg.analysis.dt);
+    syn_ = stream::Chunk(w, 3 * synth_->modes(), cfg.analysis.dt);
+    load_modal_ = stream::Chunk(w, 3 * pl, cfg.analysis.dt);
+  }
 
   // Static values: the channels of the static state (q = q_0, rates and accelerations 0).
-  stream::Chunk modal0(1, modal_.columns(), cfg.analysis.dt), gear0(1, gear_.columns(), cfg.analysis.dt);
+  stream::Chunk modal0(1, 3 * pl, cfg.analysis.dt), gear0(1, gear_.columns(), cfg.analysis.dt);
   modal0.rows = gear0.rows = 1;
-  modal0.data.row(0).head(th_.modes()) = model.statics.q.head(th_.modes()).transpose();
+  modal0.data.row(0).head(pl) = model.statics.q.head(pl).transpose();
   for (int g = 0; g < ng; ++g) {
     const auto& gs = model.statics.gears[g];
-    gear0.data(0, g) = gear::strutForce(cfg.gears[g], gs.stroke, 0.0).total();
+    gear0.data(0, g) = fs0_[g];
     gear0.data(0, ng + g) = gear::tireForce(cfg.gears[g], gs.tire_deflection, 0.0);
     gear0.data(0, 2 * ng + g) = gs.stroke;
   }
   stream::Chunk out(1, out_.columns(), cfg.analysis.dt);
   fillChannels(modal0, gear0, out);
   static_.assign(out.data.data(), out.data.data() + out.columns());
+}
+
+SimulationState Simulation::initialState() const {
+  return {th_.initialState(), synth_ ? synth_->initialState() : synth::SynthState{}};
 }
 
 void Simulation::fillChannels(const stream::Chunk& modal, const stream::Chunk& gear,
@@ -97,25 +136,63 @@ void Simulation::fillChannels(const stream::Chunk& modal, const stream::Chunk& g
   loads_.apply(modal, gear, out, col);
 }
 
+void Simulation::synthesize(SimulationState& st) {
+  const int ng = static_cast<int>(fs0_.size());
+  const int rows = modal_.rows;
+  const int pt = th_.modes(), pl = load_modes_.modes(), mf = synth_->modes();
+  // Strut-force increments about the static state drive the linear modes.
+  u_.first_step = modal_.first_step;
+  u_.rows = rows;
+  for (int i = 0; i < rows; ++i) {
+    for (int g = 0; g < ng; ++g) u_.data(i, g) = gear_.data(i, g) - fs0_[g];
+  }
+  synth_->process(st.synth, u_, syn_);
+  // Load modes: rigid from the time history, flexible from the synthesis plus statics.
+  load_modal_.first_step = modal_.first_step;
+  load_modal_.rows = rows;
+  for (int i = 0; i < rows; ++i) {
+    for (int r = 0; r < 2; ++r) {
+      for (int b = 0; b < 3; ++b) load_modal_.data(i, b * pl + r) = modal_.data(i, b * pt + r);
+    }
+    for (int j = 0; j < mf; ++j) {
+      load_modal_.data(i, 2 + j) = m_.statics.q(2 + j) + syn_.data(i, j);
+      load_modal_.data(i, pl + 2 + j) = syn_.data(i, mf + j);
+      load_modal_.data(i, 2 * pl + 2 + j) = syn_.data(i, 2 * mf + j);
+    }
+  }
+}
+
+void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& sinks,
+                         stream::Summary* summary) {
+  const int stride = m_.cfg.analysis.output_stride;
+  const int rows = static_cast<int>(std::min<long>(out_.capacity(), n_samples_ - st.th.step));
+  // The stream: time history → (synthesis) → loads → summary and sinks.
+  th_.process(st.th, rows, modal_, gear_);
+  if (hybrid_) {
+    synthesize(st);
+    fillChannels(load_modal_, gear_, out_);
+  } else {
+    fillChannels(modal_, gear_, out_);
+  }
+  if (summary) summary->update(out_);
+  for (stream::Sink* s : sinks) s->write(out_, stride);
+  for (int i = 0; i < rows; ++i) output_rows_ += (out_.first_step + i) % stride == 0;
+}
+
 RunStats Simulation::run(const std::vector<stream::Sink*>& sinks, stream::Summary* summary,
                          const Progress& progress) {
   const auto t_start = std::chrono::steady_clock::now();
-  const int stride = m_.cfg.analysis.output_stride;
   for (stream::Sink* s : sinks) s->begin(names_);
-  timehist::TimeHistoryState st = th_.initialState();
-  RunStats stats;
-  // The stream: one window of samples at a time through every stage.
-  while (st.step < n_samples_) {
-    const int rows = static_cast<int>(std::min<long>(out_.capacity(), n_samples_ - st.step));
-    th_.process(st, rows, modal_, gear_);
-    fillChannels(modal_, gear_, out_);
-    if (summary) summary->update(out_);
-    for (stream::Sink* s : sinks) s->write(out_, stride);
-    for (int i = 0; i < rows; ++i) stats.output_rows += (out_.first_step + i) % stride == 0;
-    if (progress) progress(out_.time(rows - 1), m_.cfg.motion.duration);
+  SimulationState st = initialState();
+  output_rows_ = 0;
+  while (!finished(st)) {
+    advance(st, sinks, summary);
+    if (progress) progress(out_.time(out_.rows - 1), m_.cfg.motion.duration);
   }
   for (stream::Sink* s : sinks) s->finish();
+  RunStats stats;
   stats.steps = n_samples_ - 1;
+  stats.output_rows = output_rows_;
   stats.rhs_evaluations = th_.rhsEvaluations();
   stats.split_steps = th_.splitSteps();
   stats.wall_seconds =

@@ -134,7 +134,7 @@ TEST(ReferenceConfig, GivesTheSpecRunwayMotionAndAnalysis) {
   EXPECT_EQ(c.motion.speed, 528.0);
   EXPECT_EQ(c.motion.duration, 10.0);
   EXPECT_EQ(c.motion.start, 0.0);
-  EXPECT_EQ(c.analysis.method, Method::TimeHistory);
+  EXPECT_EQ(c.analysis.method, Method::Hybrid);
   EXPECT_EQ(c.analysis.th_modes, 8);
   EXPECT_EQ(c.analysis.fd_modes, 14);
   EXPECT_EQ(c.analysis.dt, 0.00025);
@@ -268,7 +268,7 @@ TEST(Validation, EachBadConfigNamesItsKeyAndTheExpectation) {
       {"inf", "speed = 528.0", "speed = inf", "motion.speed", "finite"},
       {"-inf start", "start = 0.0 ", "start = -inf ", "motion.start", "finite"},
       {"1e308", "air_volume = 288.0", "air_volume = 1e308", "gear.main.air_volume", "1e50"},
-      {"bad method", "method = \"time-history\"", "method = \"hybird\"", "analysis.method", "\"hybrid\""},
+      {"bad method", "method = \"hybrid\"", "method = \"hybird\"", "analysis.method", "\"hybrid\""},
       {"bad side", "side = \"aft\"", "side = \"sideways\"", "cut.M4_aft.side", "\"fore\""},
       {"bad load", "load = \"moment\"", "load = \"torque\"", "cut.M4_aft.load", "\"shear\""},
       {"cut fore of node 1", "node = 9\nside = \"fore\"", "node = 1\nside = \"fore\"", "cut.V9_fore.side",

@@ -88,7 +88,7 @@ TEST(LoadRecovery, ForceSummationEqualsExactElementForcesWithAllModes) {
 
 TEST(LoadRecovery, ForceSummationStaticsEqualHandStaticsForAnyModeCount) {
   for (int p : {4, 8, 14, 26}) {
-    const run::Model m = run::buildModel(taxidyn::testing::referenceConfig({"analysis.th_modes=" + std::to_string(p)}));
+    const run::Model m = run::buildModel(taxidyn::testing::referenceConfig({"analysis.method=time-history", "analysis.th_modes=" + std::to_string(p)}));
     const run::Simulation sim(m);
     // Free bodies fore of the cuts: weight of their elements against the nose reaction.
     EXPECT_NEAR(staticChannel(sim, "V9_fore.fs"), 8 * 4608.0 - kRnose, 1e-9 * kWeight) << p;
@@ -103,7 +103,7 @@ TEST(LoadRecovery, ModeDisplacementStaticsMatchTheSpecTruncations) {
   // Spec §6a: node-9 shear by md is 5283, 10150, 15967, 18761 for p = 4, 8, 14, 26.
   const std::vector<std::pair<int, double>> cases{{4, 5283}, {8, 10150}, {14, 15967}, {26, 18761}};
   for (auto [p, v] : cases) {
-    const run::Model m = run::buildModel(taxidyn::testing::referenceConfig({"analysis.th_modes=" + std::to_string(p)}));
+    const run::Model m = run::buildModel(taxidyn::testing::referenceConfig({"analysis.method=time-history", "analysis.th_modes=" + std::to_string(p)}));
     const run::Simulation sim(m);
     EXPECT_NEAR(staticChannel(sim, "V9_fore.md"), v, 0.5) << p << " modes";
   }
@@ -111,7 +111,7 @@ TEST(LoadRecovery, ModeDisplacementStaticsMatchTheSpecTruncations) {
 
 TEST(LoadRecovery, ModeDisplacementMissesTheCutElementsOwnWeightWithAllModes) {
   // md omits m_e·g_e of the cut element: wL/2 in shear, wL²/12 in moment (spec §6).
-  const run::Model m = run::buildModel(taxidyn::testing::referenceConfig({"analysis.th_modes=26"}));
+  const run::Model m = run::buildModel(taxidyn::testing::referenceConfig({"analysis.method=time-history", "analysis.th_modes=26"}));
   const run::Simulation sim(m);
   const double L = 100.0;
   EXPECT_NEAR(staticChannel(sim, "V9_fore.fs") - staticChannel(sim, "V9_fore.md"), kW * L / 2, 1e-6);

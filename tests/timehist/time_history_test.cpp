@@ -137,7 +137,7 @@ TEST(TimeHistory, StaticStateIsAnEquilibriumOfTheTotalEquations) {
 }
 
 TEST(TimeHistory, FlatRunwayStaysStatic) {
-  config::RunConfig cfg = taxidyn::testing::referenceConfig({"analysis.th_modes=14"});
+  config::RunConfig cfg = taxidyn::testing::referenceConfig({"analysis.method=time-history", "analysis.th_modes=14"});
   cfg.runway.clear();
   const run::Model model = run::buildModel(cfg);
   run::Simulation sim(model);

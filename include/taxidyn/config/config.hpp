@@ -15,14 +15,19 @@ namespace taxidyn::config {
 enum class Method { TimeHistory, Hybrid };  // "time-history", "hybrid"
 const char* methodName(Method m);
 
+// Backend of the hybrid's synthesis; Auto picks the faster for the model at hand.
+enum class SynthChoice { Auto, Fft, Recurrence };  // "auto", "fft", "recurrence"
+const char* synthChoiceName(SynthChoice s);
+
 struct AnalysisParams {
-  Method method = Method::TimeHistory;
+  Method method = Method::Hybrid;
   int th_modes = 8;         // modes in the nonlinear time history [-]
   int fd_modes = 14;        // modes in the linear synthesis (hybrid) [-]
   double dt = 0.00025;      // integration step [time]
   double output_dt = 0.002; // output step, a whole multiple of dt [time]
   int output_stride = 8;    // output_dt / dt, derived [-]
   int window = 4096;        // samples per window / chunk [-], ≥ 16
+  SynthChoice synth = SynthChoice::Auto;  // synthesis backend of the hybrid
 };
 
 struct RunConfig {

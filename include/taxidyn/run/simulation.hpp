@@ -12,6 +12,7 @@
 #include "taxidyn/stream/sink.hpp"
 #include "taxidyn/stream/summary.hpp"
 #include "taxidyn/structure/modal_model.hpp"
+#include "taxidyn/synth/synth.hpp"
 #include "taxidyn/timehist/statics.hpp"
 #include "taxidyn/timehist/time_history.hpp"
 
@@ -36,6 +37,12 @@ struct RunStats {
   long peak_rss_bytes = 0;  // [bytes]
 };
 
+// Every stage's state at a window boundary: a copy is a checkpoint.
+struct SimulationState {
+  timehist::TimeHistoryState th;
+  synth::SynthState synth;  // empty for the direct time history
+};
+
 // Progress callback: simulated time reached and the run's duration.
 using Progress = std::function<void(double t, double duration)>;
 
@@ -48,24 +55,40 @@ class Simulation {
   // Channel values in the static equilibrium.
   const std::vector<double>& staticValues() const { return static_; }
   long totalSteps() const { return n_samples_ - 1; }
+  // The synthesis backend in use (hybrid only).
+  synth::Backend synthBackend() const { return backend_; }
 
-  // Runs to the end; sinks get every output row, the summary every sample.
+  SimulationState initialState() const;
+  bool finished(const SimulationState& st) const { return st.th.step >= n_samples_; }
+  // One window through every stage: the summary gets every sample, sinks the output rows.
+  void advance(SimulationState& st, const std::vector<stream::Sink*>& sinks,
+               stream::Summary* summary);
+  // Runs to the end from the start: begin, every window, finish.
   RunStats run(const std::vector<stream::Sink*>& sinks, stream::Summary* summary,
                const Progress& progress = {});
 
  private:
-  // Output channels of the samples in `modal` and `gear`.
+  // Output channels of the samples in `modal` (load modes) and `gear`.
   void fillChannels(const stream::Chunk& modal, const stream::Chunk& gear,
                     stream::Chunk& out) const;
+  // Hybrid: synthesize the load modes from the time history's strut forces.
+  void synthesize(SimulationState& st);
+
   const Model& m_;
-  structure::ModalModel th_modes_;
+  bool hybrid_;
+  structure::ModalModel th_modes_;    // modes of the time history
+  structure::ModalModel load_modes_;  // modes the loads are recovered from
   timehist::TimeHistory th_;
   loads::LoadRecovery loads_;
+  synth::Backend backend_ = synth::Backend::Recurrence;
+  std::unique_ptr<synth::Synth> synth_;  // flexible load modes (hybrid only)
   std::vector<loads::GearQuantity> gear_q_;
   std::vector<std::string> names_, units_;
   std::vector<double> static_;
+  std::vector<double> fs0_;  // static strut force per gear [force]
   long n_samples_;
-  stream::Chunk modal_, gear_, out_;
+  long output_rows_ = 0;
+  stream::Chunk modal_, gear_, u_, syn_, load_modal_, out_;
 };
 
 }  // namespace taxidyn::run

@@ -1,0 +1,177 @@
+// The hybrid stream end to end: invariance to the window, agreement of backends and
+// methods, statics, checkpoints, and no allocation in the steady state.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <new>
+
+#include "support/run_helpers.hpp"
+
+using namespace taxidyn;
+using taxidyn::testing::MemorySink;
+
+// Counts operator new while armed (the steady-state test below).
+namespace {
+std::atomic<bool> g_count{false};
+std::atomic<long> g_news{0};
+}  // namespace
+void* operator new(std::size_t n) {
+  if (g_count.load(std::memory_order_relaxed)) g_news.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+std::vector<std::string> hybrid(const std::vector<std::string>& more) {
+  std::vector<std::string> s{"analysis.method=hybrid", "analysis.th_modes=8", "analysis.fd_modes=14"};
+  s.insert(s.end(), more.begin(), more.end());
+  return s;
+}
+
+MemorySink runSets(const std::vector<std::string>& sets) {
+  return taxidyn::testing::runToMemory(taxidyn::testing::referenceConfig(sets));
+}
+
+// Largest difference over the channels, each relative to its range in `a`.
+double maxRelDiff(const MemorySink& a, const MemorySink& b, bool loads_only = false) {
+  EXPECT_EQ(a.rows.size(), b.rows.size());
+  double worst = 0;
+  const size_t nc = a.rows[0].size();
+  for (size_t c = 1; c < nc; ++c) {
+    if (loads_only && a.names()[c - 1].find("_fore.") == std::string::npos &&
+        a.names()[c - 1].find("_aft.") == std::string::npos)
+      continue;
+    double lo = 1e300, hi = -1e300, d = 0;
+    for (size_t i = 0; i < a.rows.size(); ++i) {
+      lo = std::min(lo, a.rows[i][c]);
+      hi = std::max(hi, a.rows[i][c]);
+      d = std::max(d, std::abs(a.rows[i][c] - b.rows[i][c]));
+    }
+    worst = std::max(worst, d / (hi - lo));
+  }
+  return worst;
+}
+
+class NullSink : public stream::Sink {
+ public:
+  void begin(const std::vector<std::string>&) override {}
+  void write(const stream::Chunk& c, int) override { last = c.data(0, 0); }
+  void finish() override {}
+  double last = 0;
+};
+
+}  // namespace
+
+TEST(Hybrid, WindowLengthDoesNotChangeOutput) {
+  for (const char* backend : {"recurrence", "fft"}) {
+    const std::string b = std::string("analysis.synth=") + backend;
+    const MemorySink whole = runSets(hybrid({b, "analysis.window=40001"}));
+    for (int w : {16, 1000, 4096}) {
+      const double d = maxRelDiff(whole, runSets(hybrid({b, "analysis.window=" + std::to_string(w)})));
+      EXPECT_LT(d, 1e-12) << backend << " window " << w;
+    }
+  }
+}
+
+TEST(Hybrid, FftAndRecurrenceBackendsAgreeOnTheReference) {
+  const double d = maxRelDiff(runSets(hybrid({"analysis.synth=recurrence"})), runSets(hybrid({"analysis.synth=fft"})));
+  std::printf("reference, 8/14: fft vs recurrence %.3e of range\n", d);
+  EXPECT_LT(d, 1e-12);
+}
+
+TEST(Hybrid, FftAndRecurrenceBackendsAgreeOnA1200ModeBeam) {
+  const std::vector<std::string> big{"structure.elements=600", "analysis.fd_modes=1202", "motion.duration=4.0",
+                                     "analysis.window=1024"};
+  auto with = [&](const char* b) {
+    auto s = hybrid(big);
+    s.push_back(std::string("analysis.synth=") + b);
+    return s;
+  };
+  const double d = maxRelDiff(runSets(with("recurrence")), runSets(with("fft")), true);
+  std::printf("600 elements, 8/1202: fft vs recurrence %.3e of range\n", d);
+  EXPECT_LT(d, 1e-12);
+}
+
+TEST(Hybrid, EqualsTheDirectTimeHistoryToDiscretizationErrorAtSecondOrder) {
+  // th = fd = p: the only difference is the first-order hold of the strut forces in
+  // the synthesis (O(dt²)) against RK4's O(dt⁴).
+  std::vector<double> gaps;
+  for (const char* dt : {"0.001", "0.0005", "0.00025"}) {
+    const std::vector<std::string> common{"analysis.th_modes=8", "analysis.fd_modes=8", std::string("analysis.dt=") + dt,
+                                          "motion.duration=6.0"};
+    auto h = common, d = common;
+    h.push_back("analysis.method=hybrid");
+    d.push_back("analysis.method=time-history");
+    gaps.push_back(maxRelDiff(runSets(d), runSets(h), true));
+  }
+  for (size_t k = 0; k + 1 < gaps.size(); ++k) {
+    const double rate = std::log2(gaps[k] / gaps[k + 1]);
+    std::printf("hybrid vs direct, 8 modes: gap %.3e -> %.3e of range, order %.3f\n", gaps[k], gaps[k + 1], rate);
+    EXPECT_GT(rate, 1.8);
+  }
+  EXPECT_LT(gaps.back(), 1e-4);
+}
+
+TEST(Hybrid, FlatRunwayStaysStatic) {
+  config::RunConfig cfg = taxidyn::testing::referenceConfig(hybrid({}));
+  cfg.runway.clear();
+  const run::Model model = run::buildModel(cfg);
+  run::Simulation sim(model);
+  MemorySink sink;
+  sim.run({&sink}, nullptr);
+  const double fs_static = sim.staticValues()[0];
+  for (size_t c = 0; c < sim.channelNames().size(); ++c) {
+    double dev = 0;
+    for (const auto& r : sink.rows) dev = std::max(dev, std::abs(r[c + 1] - sim.staticValues()[c]));
+    EXPECT_LT(dev, 1e-9 * fs_static) << sim.channelNames()[c];
+  }
+}
+
+TEST(Hybrid, ContinuingFromACopiedStateIsBitIdentical) {
+  for (const char* method : {"hybrid", "time-history"}) {
+    for (const char* b : {"recurrence", "fft"}) {
+      const config::RunConfig cfg = taxidyn::testing::referenceConfig(
+          hybrid({std::string("analysis.method=") + method, std::string("analysis.synth=") + b, "analysis.window=1000"}));
+      const run::Model model = run::buildModel(cfg);
+      run::Simulation sim(model);
+      MemorySink a, b2;
+      run::SimulationState st = sim.initialState();
+      for (int w = 0; w < 12; ++w) sim.advance(st, {&a}, nullptr);  // past the mat's start
+      run::SimulationState copy = st;
+      while (!sim.finished(st)) sim.advance(st, {&a}, nullptr);
+      while (!sim.finished(copy)) sim.advance(copy, {&b2}, nullptr);
+      const size_t n = b2.rows.size();
+      ASSERT_GT(n, 1000u);
+      for (size_t i = 0; i < n; ++i) ASSERT_EQ(a.rows[a.rows.size() - n + i], b2.rows[i]) << method << " " << b;
+    }
+  }
+}
+
+TEST(Hybrid, SteadyStateLoopDoesNotAllocate) {
+  for (const char* method : {"hybrid", "time-history"}) {
+    for (const char* b : {"recurrence", "fft"}) {
+      const config::RunConfig cfg = taxidyn::testing::referenceConfig(
+          hybrid({std::string("analysis.method=") + method, std::string("analysis.synth=") + b, "analysis.window=1024"}));
+      const run::Model model = run::buildModel(cfg);
+      run::Simulation sim(model);
+      NullSink sink;
+      stream::CsvSink csv(::testing::TempDir() + "/taxidyn_noalloc.csv");
+      stream::Summary summary(sim.channelNames(), sim.staticValues());
+      const std::vector<stream::Sink*> sinks{&sink, &csv};
+      csv.begin(sim.channelNames());
+      run::SimulationState st = sim.initialState();
+      sim.advance(st, sinks, &summary);
+      g_news = 0;
+      g_count = true;
+      while (!sim.finished(st)) sim.advance(st, sinks, &summary);
+      g_count = false;
+      EXPECT_EQ(g_news.load(), 0) << method << " " << b;
+    }
+  }
+}
