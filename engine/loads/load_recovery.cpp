@@ -113,6 +113,25 @@ void LoadRecovery::addCut(const structure::ModalModel& m, const std::vector<int>
   }
 }
 
+LoadRecovery LoadRecovery::restricted(const std::vector<int>& keep,
+                                      const Eigen::VectorXd& q_fixed) const {
+  LoadRecovery r = *this;
+  const int nk = static_cast<int>(keep.size());
+  r.p_ = nk;
+  r.aq_.resize(channels(), nk);
+  r.av_.resize(channels(), nk);
+  r.aa_.resize(channels(), nk);
+  r.c_ = c_ + aq_ * q_fixed;
+  for (int k = 0; k < nk; ++k) {
+    const int j = keep[k];
+    r.aq_.col(k) = aq_.col(j);
+    r.av_.col(k) = av_.col(j);
+    r.aa_.col(k) = aa_.col(j);
+    r.c_ -= aq_.col(j) * q_fixed(j);
+  }
+  return r;
+}
+
 void LoadRecovery::apply(const stream::Chunk& modal, const stream::Chunk& forces,
                          stream::Chunk& out, int col0) const {
   const int nc = channels();

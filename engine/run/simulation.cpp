@@ -36,15 +36,30 @@ const char* gearUnit(loads::GearQuantity q) {
   return "";
 }
 
-synth::Backend chooseBackend(config::SynthChoice c) {
-  // Measured (bench/): the per-mode FFT costs more per mode-sample than the plain
-  // recurrence at every window length, so auto takes the recurrence.
-  return c == config::SynthChoice::Fft ? synth::Backend::Fft : synth::Backend::Recurrence;
+// Auto: the cheaper backend by a flop model per sample (calibrated by bench/):
+// the recurrence costs every mode, the FFT path only the modes that outlive a window
+// (per-mode FFT, ~150 flops per mode-sample) plus transforms per gear and channel.
+synth::Backend chooseBackend(config::SynthChoice c, const structure::ModalModel& modes,
+                             int gears, int channels, const config::AnalysisParams& a) {
+  if (c != config::SynthChoice::Auto) {
+    return c == config::SynthChoice::Fft ? synth::Backend::Fft : synth::Backend::Recurrence;
+  }
+  const int mf = modes.modes() - 2;
+  int slow = 0;
+  for (int j = 2; j < modes.modes(); ++j) {
+    slow += std::exp(-modes.zeta(j) * modes.omega(j) * a.dt * a.window) > synth::kDecayed;
+  }
+  const double n = 2.0 * a.window, per_transform = 2.5 * n * std::log2(n) / a.window;
+  const double rec = mf * (10.0 + 3.0 * channels);
+  const double fft = slow * (150.0 + 3.0 * channels) + (gears + channels) * per_transform +
+                     8.0 * gears * channels * (n / 2 + 1) / a.window;
+  return fft < rec ? synth::Backend::Fft : synth::Backend::Recurrence;
 }
 
 synth::SynthParams synthParams(const structure::ModalModel& modes,
                                const std::vector<gear::GearParams>& gears,
-                               const config::AnalysisParams& a, synth::Backend backend) {
+                               const config::AnalysisParams& a, synth::Backend backend,
+                               const loads::LoadRecovery& loads) {
   // The flexible modes (index 2 on); the rigid ones come from the time history.
   const int mf = modes.modes() - 2;
   synth::SynthParams p;
@@ -58,6 +73,12 @@ synth::SynthParams synthParams(const structure::ModalModel& modes,
   p.dt = a.dt;
   p.window = a.window;
   p.backend = backend;
+  if (backend == synth::Backend::Fft) {
+    // The load channels as outputs: fast modes go straight into transfer functions.
+    p.out_q = loads.mapQ().rightCols(mf);
+    p.out_v = loads.mapV().rightCols(mf);
+    p.out_a = loads.mapA().rightCols(mf);
+  }
   return p;
 }
 
@@ -72,6 +93,7 @@ Simulation::Simulation(const Model& model)
       th_(th_modes_, model.cfg.gears, model.statics, model.runway, model.cfg.motion,
           model.cfg.analysis.dt),
       loads_(load_modes_, gearNodes(model.cfg.gears), model.cfg.cuts, model.cfg.output),
+      kept_loads_(loads_),
       gear_q_(model.cfg.output.gear_channels) {
   const auto& cfg = model.cfg;
   // Channels: gear quantities grouped by quantity, gears fore to aft; then loads.
@@ -95,11 +117,23 @@ Simulation::Simulation(const Model& model)
     fs0_.push_back(gear::strutForce(cfg.gears[g], model.statics.gears[g].stroke, 0.0).total());
   }
   if (hybrid_) {
-    backend_ = chooseBackend(cfg.analysis.synth);
-    synth_ = std::make_unique<synth::Synth>(synthParams(load_modes_, cfg.gears, cfg.analysis, backend_));
+    backend_ = chooseBackend(cfg.analysis.synth, load_modes_, ng, loads_.channels(), cfg.analysis);
+    synth_ = std::make_unique<synth::Synth>(
+        synthParams(load_modes_, cfg.gears, cfg.analysis, backend_, loads_));
     u_ = stream::Chunk(w, ng, cfg.analysis.dt);
     syn_ = stream::Chunk(w, 3 * synth_->modes(), cfg.analysis.dt);
-    load_modal_ = stream::Chunk(w, 3 * pl, cfg.analysis.dt);
+    // Load modes kept as modal outputs: rigid and every flexible mode not in the
+    // synthesis's transfer functions (those are held at their statics here).
+    std::vector<char> fast(pl, 0);
+    for (int j : synth_->fastModes()) fast[2 + j] = 1;
+    for (int j = 0; j < pl; ++j) {
+      if (!fast[j]) keep_.push_back(j);
+    }
+    kept_loads_ = loads_.restricted(keep_, model.statics.q.head(pl));
+    load_modal_ = stream::Chunk(w, 3 * static_cast<int>(keep_.size()), cfg.analysis.dt);
+    fast_out_ = stream::Chunk(w, loads_.channels(), cfg.analysis.dt);
+  } else {
+    for (int j = 0; j < pl; ++j) keep_.push_back(j);
   }
 
   // Static values: the channels of the static state (q = q_0, rates and accelerations 0).
@@ -113,7 +147,7 @@ Simulation::Simulation(const Model& model)
     gear0.data(0, 2 * ng + g) = gs.stroke;
   }
   stream::Chunk out(1, out_.columns(), cfg.analysis.dt);
-  fillChannels(modal0, gear0, out);
+  fillChannels(loads_, modal0, gear0, out);
   static_.assign(out.data.data(), out.data.data() + out.columns());
 }
 
@@ -121,8 +155,8 @@ SimulationState Simulation::initialState() const {
   return {th_.initialState(), synth_ ? synth_->initialState() : synth::SynthState{}};
 }
 
-void Simulation::fillChannels(const stream::Chunk& modal, const stream::Chunk& gear,
-                              stream::Chunk& out) const {
+void Simulation::fillChannels(const loads::LoadRecovery& loads, const stream::Chunk& modal,
+                              const stream::Chunk& gear, stream::Chunk& out) const {
   const int ng = static_cast<int>(m_.cfg.gears.size());
   out.first_step = modal.first_step;
   out.rows = modal.rows;
@@ -133,31 +167,33 @@ void Simulation::fillChannels(const stream::Chunk& modal, const stream::Chunk& g
       for (int i = 0; i < out.rows; ++i) out.data(i, col) = gear.data(i, block * ng + g);
     }
   }
-  loads_.apply(modal, gear, out, col);
+  loads.apply(modal, gear, out, col);
 }
 
 void Simulation::synthesize(SimulationState& st) {
   const int ng = static_cast<int>(fs0_.size());
   const int rows = modal_.rows;
-  const int pt = th_.modes(), pl = load_modes_.modes(), mf = synth_->modes();
+  const int pt = th_.modes(), pk = static_cast<int>(keep_.size()), mf = synth_->modes();
   // Strut-force increments about the static state drive the linear modes.
   u_.first_step = modal_.first_step;
   u_.rows = rows;
   for (int i = 0; i < rows; ++i) {
     for (int g = 0; g < ng; ++g) u_.data(i, g) = gear_.data(i, g) - fs0_[g];
   }
-  synth_->process(st.synth, u_, syn_);
-  // Load modes: rigid from the time history, flexible from the synthesis plus statics.
+  synth_->process(st.synth, u_, syn_, &fast_out_);
+  // Kept load modes: rigid from the time history, flexible from the synthesis plus statics.
   load_modal_.first_step = modal_.first_step;
   load_modal_.rows = rows;
   for (int i = 0; i < rows; ++i) {
-    for (int r = 0; r < 2; ++r) {
-      for (int b = 0; b < 3; ++b) load_modal_.data(i, b * pl + r) = modal_.data(i, b * pt + r);
-    }
-    for (int j = 0; j < mf; ++j) {
-      load_modal_.data(i, 2 + j) = m_.statics.q(2 + j) + syn_.data(i, j);
-      load_modal_.data(i, pl + 2 + j) = syn_.data(i, mf + j);
-      load_modal_.data(i, 2 * pl + 2 + j) = syn_.data(i, 2 * mf + j);
+    for (int k = 0; k < pk; ++k) {
+      const int j = keep_[k];
+      if (j < 2) {
+        for (int b = 0; b < 3; ++b) load_modal_.data(i, b * pk + k) = modal_.data(i, b * pt + j);
+        continue;
+      }
+      load_modal_.data(i, k) = m_.statics.q(j) + syn_.data(i, j - 2);
+      load_modal_.data(i, pk + k) = syn_.data(i, mf + j - 2);
+      load_modal_.data(i, 2 * pk + k) = syn_.data(i, 2 * mf + j - 2);
     }
   }
 }
@@ -170,9 +206,16 @@ void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& 
   th_.process(st.th, rows, modal_, gear_);
   if (hybrid_) {
     synthesize(st);
-    fillChannels(load_modal_, gear_, out_);
+    fillChannels(kept_loads_, load_modal_, gear_, out_);
+    if (!synth_->fastModes().empty()) {
+      // The fast modes' part of the load channels, from the transfer functions.
+      const int col0 = out_.columns() - loads_.channels();
+      for (int i = 0; i < rows; ++i) {
+        for (int c = 0; c < loads_.channels(); ++c) out_.data(i, col0 + c) += fast_out_.data(i, c);
+      }
+    }
   } else {
-    fillChannels(modal_, gear_, out_);
+    fillChannels(loads_, modal_, gear_, out_);
   }
   if (summary) summary->update(out_);
   for (stream::Sink* s : sinks) s->write(out_, stride);

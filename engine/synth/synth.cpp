@@ -1,5 +1,7 @@
 #include "taxidyn/synth/synth.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace taxidyn::synth {
@@ -35,6 +37,8 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
   k_ = p_.omega.cwiseProduct(p_.omega);
   minv_ = p_.gen_mass.cwiseInverse();
   f_.setZero(p_.window, m_);
+  is_fast_.assign(m_, 0);
+  for (int j = 0; j < m_; ++j) slow_.push_back(j);
   if (p_.backend != Backend::Fft) return;
 
   // FFT of size ≥ 2L: the window's linear convolution with an L-sample impulse
@@ -49,29 +53,78 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
   inv_ = fftw_plan_dft_c2r_1d(n_, cbuf_, rbuf_, FFTW_MEASURE);
   for (int i = 0; i < inputs(); ++i) uspec_.push_back(newSpectrum(nc_));
 
-  // Impulse responses of the discrete system: h_0 = B1, h_1 = B0 + A·B1, h_{k+1} = A·h_k.
+  // Modes that decay within a window go into transfer functions (outputs given).
+  outputs_ = static_cast<int>(p_.out_q.rows());
+  for (int j = 0; j < m_ && outputs_ > 0; ++j) {
+    const double decay = std::exp(-p_.zeta(j) * p_.omega(j) * p_.dt * L);
+    if (p_.zeta(j) > 0.0 && decay <= kDecayed) {
+      is_fast_[j] = 1;
+      fast_.push_back(j);
+    }
+  }
+  slow_.clear();
   for (int j = 0; j < m_; ++j) {
-    const ModeRecurrence& r = rec_[j];
-    for (int comp = 0; comp < 2; ++comp) {
-      Eigen::Vector2d h = r.b1;
-      for (int k = 0; k < n_; ++k) rbuf_[k] = 0.0;
-      for (int k = 0; k < L; ++k) {
-        rbuf_[k] = h(comp);
-        h = k == 0 ? Eigen::Vector2d(r.b0 + r.a * r.b1) : Eigen::Vector2d(r.a * h);
+    if (!is_fast_[j]) slow_.push_back(j);
+  }
+  for (int k = 0; k < outputs_ * inputs(); ++k) {
+    tf_.push_back(newSpectrum(nc_));
+    for (int b = 0; b < nc_; ++b) tf_.back()[b][0] = tf_.back()[b][1] = 0.0;
+  }
+  for (int j = 0; j < m_; ++j) {
+    if (!is_fast_[j]) {
+      for (int comp = 0; comp < 2; ++comp) {
+        impulseSpectrum(j, comp);
+        fftw_complex* dst = newSpectrum(nc_);
+        std::copy(&cbuf_[0][0], &cbuf_[0][0] + 2 * nc_, &dst[0][0]);
+        (comp == 0 ? hq_ : hv_).push_back(dst);
       }
-      fftw_execute_dft_r2c(fwd_, rbuf_, cbuf_);
-      fftw_complex* dst = newSpectrum(nc_);
-      for (int k = 0; k < nc_; ++k) {  // the inverse transform is unnormalized
-        dst[k][0] = cbuf_[k][0] / n_;
-        dst[k][1] = cbuf_[k][1] / n_;
+      continue;
+    }
+    hq_.push_back(nullptr);
+    hv_.push_back(nullptr);
+    // T_cg += P_jg·(Cq_cj·Hq + Cv_cj·Hv + Ca_cj·Ha), Ha = δ/M − 2ζω·Hv − ω²·Hq.
+    std::vector<double> hq(2 * nc_), hv(2 * nc_);
+    impulseSpectrum(j, 0);
+    std::copy(&cbuf_[0][0], &cbuf_[0][0] + 2 * nc_, hq.begin());
+    impulseSpectrum(j, 1);
+    std::copy(&cbuf_[0][0], &cbuf_[0][0] + 2 * nc_, hv.begin());
+    for (int c = 0; c < outputs_; ++c) {
+      const double cq = p_.out_q(c, j), cv = p_.out_v(c, j), ca = p_.out_a(c, j);
+      if (cq == 0.0 && cv == 0.0 && ca == 0.0) continue;
+      for (int g = 0; g < inputs(); ++g) {
+        const double pj = p_.participation(j, g);
+        fftw_complex* t = tf_[c * inputs() + g];
+        for (int b = 0; b < nc_; ++b) {
+          for (int ri = 0; ri < 2; ++ri) {
+            const double hqb = hq[2 * b + ri], hvb = hv[2 * b + ri];
+            const double hab = (ri == 0 ? minv_(j) / n_ : 0.0) - c_(j) * hvb - k_(j) * hqb;
+            t[b][ri] += pj * (cq * hqb + cv * hvb + ca * hab);
+          }
+        }
       }
-      (comp == 0 ? hq_ : hv_).push_back(dst);
     }
   }
 }
 
+void Synth::impulseSpectrum(int j, int comp) {
+  // Impulse response of the discrete system: h_0 = B1, h_1 = B0 + A·B1, h_{k+1} = A·h_k,
+  // truncated at the window length (within a window nothing later is needed).
+  const ModeRecurrence& r = rec_[j];
+  Eigen::Vector2d h = r.b1;
+  for (int k = 0; k < n_; ++k) rbuf_[k] = 0.0;
+  for (int k = 0; k < p_.window; ++k) {
+    rbuf_[k] = h(comp);
+    h = k == 0 ? Eigen::Vector2d(r.b0 + r.a * r.b1) : Eigen::Vector2d(r.a * h);
+  }
+  fftw_execute_dft_r2c(fwd_, rbuf_, cbuf_);
+  for (int k = 0; k < nc_; ++k) {  // the inverse transform is unnormalized
+    cbuf_[k][0] /= n_;
+    cbuf_[k][1] /= n_;
+  }
+}
+
 Synth::~Synth() {
-  for (auto* v : {&uspec_, &hq_, &hv_}) {
+  for (auto* v : {&uspec_, &hq_, &hv_, &tf_}) {
     for (fftw_complex* s : *v) fftw_free(s);
   }
   if (fwd_) fftw_destroy_plan(fwd_);
@@ -81,13 +134,15 @@ Synth::~Synth() {
 }
 
 SynthState Synth::initialState() const {
-  return {0, Eigen::MatrixXd::Zero(2, m_), Eigen::VectorXd::Zero(m_)};
+  SynthState st{0, Eigen::MatrixXd::Zero(2, m_), Eigen::VectorXd::Zero(m_), {}};
+  if (!fast_.empty()) st.tail.setZero(p_.window, outputs_);
+  return st;
 }
 
 void Synth::modalForces(const stream::Chunk& u) {
   const int ni = inputs();
   for (int i = 0; i < u.rows; ++i) {
-    for (int j = 0; j < m_; ++j) {
+    for (int j : slow_) {
       double f = 0.0;
       for (int g = 0; g < ni; ++g) f += p_.participation(j, g) * u.data(i, g);
       f_(i, j) = f;
@@ -95,19 +150,21 @@ void Synth::modalForces(const stream::Chunk& u) {
   }
 }
 
-void Synth::process(SynthState& st, const stream::Chunk& u, stream::Chunk& out) {
+void Synth::process(SynthState& st, const stream::Chunk& u, stream::Chunk& out,
+                    stream::Chunk* outputs) {
   const int rows = u.rows;
   out.first_step = st.step;
   out.rows = rows;
   modalForces(u);
   if (p_.backend == Backend::Fft) {
     processFft(st, u, out);
+    if (!fast_.empty()) processFast(st, rows, *outputs);
   } else {
     processRecurrence(st, rows, out);
   }
   accelerations(rows, out);
   // Carry the last sample's state and force into the next window.
-  for (int j = 0; j < m_; ++j) {
+  for (int j : slow_) {
     st.x(0, j) = out.data(rows - 1, j);
     st.x(1, j) = out.data(rows - 1, m_ + j);
     st.f(j) = f_(rows - 1, j);
@@ -139,7 +196,7 @@ void Synth::processFft(SynthState& st, const stream::Chunk& u, stream::Chunk& ou
     for (int i = rows; i < n_; ++i) rbuf_[i] = 0.0;
     fftw_execute_dft_r2c(fwd_, rbuf_, uspec_[g]);
   }
-  for (int j = 0; j < m_; ++j) {
+  for (int j : slow_) {
     const ModeRecurrence& r = rec_[j];
     // Free response starts from x̃: x_k = A^k·x̃ + (h * f)_k within the window.
     const Eigen::Vector2d x0 = st.step > 0 ? Eigen::Vector2d(r.a * st.x.col(j) + r.b0 * st.f(j))
@@ -167,9 +224,36 @@ void Synth::processFft(SynthState& st, const stream::Chunk& u, stream::Chunk& ou
   }
 }
 
+void Synth::processFast(SynthState& st, int rows, stream::Chunk& outputs) {
+  const int ni = inputs(), L = p_.window;
+  outputs.first_step = st.step;
+  outputs.rows = rows;
+  for (int c = 0; c < outputs_; ++c) {
+    // Y_c = Σ_g T_cg·U_g, back to time: this window's forces' whole response (2L−1).
+    for (int b = 0; b < nc_; ++b) {
+      double yr = 0.0, yi = 0.0;
+      for (int g = 0; g < ni; ++g) {
+        const fftw_complex& t = tf_[c * ni + g][b];
+        const fftw_complex& x = uspec_[g][b];
+        yr += t[0] * x[0] - t[1] * x[1];
+        yi += t[0] * x[1] + t[1] * x[0];
+      }
+      cbuf_[b][0] = yr;
+      cbuf_[b][1] = yi;
+    }
+    fftw_execute_dft_c2r(inv_, cbuf_, rbuf_);
+    // Overlap-add: earlier windows' tail plus this one; keep what falls beyond.
+    for (int i = 0; i < rows; ++i) outputs.data(i, c) = rbuf_[i] + st.tail(i, c);
+    for (int i = 0; i < L; ++i) {
+      const double older = i + rows < L ? st.tail(i + rows, c) : 0.0;
+      st.tail(i, c) = older + (rows + i < n_ ? rbuf_[rows + i] : 0.0);
+    }
+  }
+}
+
 void Synth::accelerations(int rows, stream::Chunk& out) const {
   for (int i = 0; i < rows; ++i) {
-    for (int j = 0; j < m_; ++j) {
+    for (int j : slow_) {
       out.data(i, 2 * m_ + j) =
           minv_(j) * f_(i, j) - c_(j) * out.data(i, m_ + j) - k_(j) * out.data(i, j);
     }

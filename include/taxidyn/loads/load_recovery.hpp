@@ -28,6 +28,11 @@ class LoadRecovery {
   void apply(const stream::Chunk& modal, const stream::Chunk& forces, stream::Chunk& out,
              int col0) const;
 
+  // The same channels from a subset of the modes: `keep` (mode indices, in order)
+  // stay as inputs; every other mode j is held at q_fixed(j) (rates zero) and its part
+  // goes into the constant.
+  LoadRecovery restricted(const std::vector<int>& keep, const Eigen::VectorXd& q_fixed) const;
+
   // Map blocks (channels × p, channels × gears, channels).
   const Eigen::MatrixXd& mapQ() const { return aq_; }
   const Eigen::MatrixXd& mapV() const { return av_; }

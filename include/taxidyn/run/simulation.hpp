@@ -69,8 +69,8 @@ class Simulation {
 
  private:
   // Output channels of the samples in `modal` (load modes) and `gear`.
-  void fillChannels(const stream::Chunk& modal, const stream::Chunk& gear,
-                    stream::Chunk& out) const;
+  void fillChannels(const loads::LoadRecovery& loads, const stream::Chunk& modal,
+                    const stream::Chunk& gear, stream::Chunk& out) const;
   // Hybrid: synthesize the load modes from the time history's strut forces.
   void synthesize(SimulationState& st);
 
@@ -79,7 +79,9 @@ class Simulation {
   structure::ModalModel th_modes_;    // modes of the time history
   structure::ModalModel load_modes_;  // modes the loads are recovered from
   timehist::TimeHistory th_;
-  loads::LoadRecovery loads_;
+  loads::LoadRecovery loads_;        // all load modes: names, statics
+  loads::LoadRecovery kept_loads_;   // the modes carried as modal outputs (all but the synthesis's fast ones)
+  std::vector<int> keep_;            // load-mode indices of kept_loads_'s inputs
   synth::Backend backend_ = synth::Backend::Recurrence;
   std::unique_ptr<synth::Synth> synth_;  // flexible load modes (hybrid only)
   std::vector<loads::GearQuantity> gear_q_;
@@ -88,7 +90,7 @@ class Simulation {
   std::vector<double> fs0_;  // static strut force per gear [force]
   long n_samples_;
   long output_rows_ = 0;
-  stream::Chunk modal_, gear_, u_, syn_, load_modal_, out_;
+  stream::Chunk modal_, gear_, u_, syn_, load_modal_, fast_out_, out_;
 };
 
 }  // namespace taxidyn::run

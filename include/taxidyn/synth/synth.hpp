@@ -24,13 +24,24 @@ struct SynthParams {
   double dt = 0;                  // sample step [time]
   int window = 0;                 // samples per window, ≥ 1
   Backend backend = Backend::Recurrence;
+  // Optional linear outputs y = Cq·q + Cv·q̇ + Ca·q̈ (outputs × modes). Given them, the
+  // FFT backend sums the modes that decay within a window into transfer functions
+  // from the inputs to the outputs: their cost per sample does not depend on their
+  // number. Their response into the next window is carried as an overlap tail.
+  Eigen::MatrixXd out_q, out_v, out_a;
 };
+
+// Spectral radius of the one-step transition below which a mode counts as decayed
+// within a window: |λ|^L ≤ kDecayed (its impulse response and free response vanish
+// to round-off within L samples).
+inline constexpr double kDecayed = 1e-18;
 
 // Copyable checkpoint at a window boundary.
 struct SynthState {
   long step = 0;      // index of the next sample to synthesize [-]
   Eigen::MatrixXd x;  // 2 × modes: [q; q̇] at sample step−1 (increments)
   Eigen::VectorXd f;  // modal force at sample step−1 [force]
+  stream::RowMatrix tail;  // window × outputs: fast modes' response still to come
 };
 
 class Synth {
@@ -44,15 +55,22 @@ class Synth {
   int inputs() const { return static_cast<int>(p_.participation.cols()); }
   SynthState initialState() const;  // at rest at sample 0
   const std::vector<ModeRecurrence>& recurrences() const { return rec_; }
+  // Modes summed into the transfer functions (FFT backend with outputs); their
+  // columns of `out` are not written and their part of the outputs goes to `outputs`.
+  const std::vector<int>& fastModes() const { return fast_; }
 
   // `u`: input force increments (columns = inputs) for samples st.step … ; writes
-  // `out` (columns q, q̇, q̈, each m wide, increments) for the same rows.
-  void process(SynthState& st, const stream::Chunk& u, stream::Chunk& out);
+  // `out` (columns q, q̇, q̈, each m wide, increments) for the same rows, and the fast
+  // modes' part of the outputs into `outputs` (if there are fast modes).
+  void process(SynthState& st, const stream::Chunk& u, stream::Chunk& out,
+               stream::Chunk* outputs = nullptr);
 
  private:
   void modalForces(const stream::Chunk& u);
   void processRecurrence(SynthState& st, int rows, stream::Chunk& out);
   void processFft(SynthState& st, const stream::Chunk& u, stream::Chunk& out);
+  void processFast(SynthState& st, int rows, stream::Chunk& outputs);
+  void impulseSpectrum(int j, int comp);  // of q (comp 0) or q̇ (1) into cbuf_, ÷ n_
   void accelerations(int rows, stream::Chunk& out) const;
 
   SynthParams p_;
@@ -67,7 +85,12 @@ class Synth {
   double* rbuf_ = nullptr;        // n_ reals
   fftw_complex* cbuf_ = nullptr;  // nc_ complex
   std::vector<fftw_complex*> uspec_;  // per input, nc_ bins of its window spectrum
-  std::vector<fftw_complex*> hq_, hv_;  // per mode, response spectra of q and q̇ (÷ n_)
+  std::vector<fftw_complex*> hq_, hv_;  // per mode, response spectra of q and q̇ (÷ n_); null for fast modes
+  std::vector<int> fast_;                // modes in the transfer functions
+  std::vector<char> is_fast_;            // per mode
+  std::vector<int> slow_;                // the other modes, carried as modal outputs
+  std::vector<fftw_complex*> tf_;        // per (output, input): Σ_fast transfer spectra
+  int outputs_ = 0;
 };
 
 }  // namespace taxidyn::synth
