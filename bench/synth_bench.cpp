@@ -6,10 +6,14 @@
 //   BM_Synth/<backend>/modes:M/window:L   Synth::process, one window of random forces
 //                                         of 2 inputs per iteration, state carried;
 //                                         items = rows·modes (mode-samples)
+//   BM_SynthChannels/<backend>_6ch/...    the same plus the map to 6 load channels,
+//                                         as the hybrid runs it (FFT: fast modes in
+//                                         transfer functions)
 //
 // Counters: ns_per_mode_sample (thread CPU time per mode-sample), mem_MB (heap the
 // synthesis and its output chunk hold after their first window: FFTW plans and
-// spectra, modal forces, q/q̇/q̈ columns), sim_s_per_cpu_s (simulated seconds per
+// spectra, modal forces, q/q̇/q̈ columns), fast_modes (modes in the FFT backend's
+// transfer functions), sim_s_per_cpu_s (simulated seconds per
 // CPU second), first_run_ms (CPU time of the process's first run, planning included).
 #include <benchmark/benchmark.h>
 #include <malloc.h>
@@ -186,6 +190,86 @@ void synthArgs(benchmark::internal::Benchmark* b) {
 
 BENCHMARK_CAPTURE(BM_Synth, recurrence, Backend::Recurrence)->Apply(synthArgs);
 BENCHMARK_CAPTURE(BM_Synth, fft, Backend::Fft)->Apply(synthArgs);
+
+// The same synthesis as the hybrid uses it: m modes into kChannels linear outputs
+// (y = Cq·q + Cv·q̇ + Ca·q̈, like the reference's 6 md/fs channels; the values do not
+// matter for speed). The recurrence writes all modes and the map takes them all; the
+// FFT backend sums the modes that decay within a window into transfer functions and
+// the map takes only the others. Items are still rows·modes.
+constexpr int kChannels = 6;
+
+void BM_SynthChannels(benchmark::State& state, Backend backend) {
+  const int m = static_cast<int>(state.range(0));
+  const int window = static_cast<int>(state.range(1));
+  auto params = synthParams(m, window, backend);
+  std::mt19937_64 rng(6789);
+  std::uniform_real_distribution<double> coef(-1.0, 1.0);
+  Eigen::MatrixXd c(kChannels, 3 * m);  // [Cq Cv Ca]
+  for (int i = 0; i < c.rows(); ++i) {
+    for (int j = 0; j < c.cols(); ++j) c(i, j) = coef(rng);
+  }
+  params.out_q = c.leftCols(m);
+  params.out_v = c.middleCols(m, m);
+  params.out_a = c.rightCols(m);
+
+  taxidyn::stream::Chunk u(window, 2, kDt);
+  std::normal_distribution<double> force(0.0, kForceRms);
+  for (int i = 0; i < window; ++i) {
+    for (int g = 0; g < 2; ++g) u.data(i, g) = force(rng);
+  }
+  u.rows = window;
+
+  const double heap0 = heapBytes();
+  taxidyn::synth::Synth synth(std::move(params));
+  // Columns of `out` the map reads: q, q̇, q̈ of every mode not in the transfer functions.
+  std::vector<char> fast(m, 0);
+  for (int j : synth.fastModes()) fast[j] = 1;
+  std::vector<int> cols;
+  for (int part = 0; part < 3; ++part) {
+    for (int j = 0; j < m; ++j) {
+      if (!fast[j]) cols.push_back(part * m + j);
+    }
+  }
+  const bool all_kept = static_cast<int>(cols.size()) == 3 * m;
+  const Eigen::MatrixXd c_kept_t = c(Eigen::all, cols).transpose();  // kept × channels
+  taxidyn::stream::Chunk out(window, 3 * m, kDt);
+  taxidyn::stream::Chunk fast_out(window, kChannels, kDt);
+  taxidyn::stream::RowMatrix kept(window, all_kept ? 0 : static_cast<int>(cols.size()));
+  taxidyn::stream::RowMatrix y(window, kChannels);
+  taxidyn::synth::SynthState st = synth.initialState();
+  // One window: synthesis, then the map of the kept modes (plus the transfer functions' part).
+  auto step = [&] {
+    u.first_step = st.step;
+    if (all_kept) {
+      synth.process(st, u, out);
+      y.noalias() = out.data * c_kept_t;
+    } else {
+      synth.process(st, u, out, &fast_out);
+      kept = out.data(Eigen::all, cols);  // gathered contiguous, as the hybrid's load-mode chunk
+      y.noalias() = kept * c_kept_t;
+      y += fast_out.data;
+    }
+  };
+  step();
+  const double mem = heapBytes() - heap0;
+
+  const double cpu0 = threadCpuSeconds();
+  for (auto _ : state) {
+    step();
+    benchmark::DoNotOptimize(y.data());
+    benchmark::ClobberMemory();
+  }
+  const double cpu = threadCpuSeconds() - cpu0;
+
+  const double items = static_cast<double>(state.iterations()) * window * m;
+  state.SetItemsProcessed(static_cast<int64_t>(items));
+  state.counters["ns_per_mode_sample"] = 1e9 * cpu / items;
+  state.counters["mem_MB"] = mem / 1048576.0;
+  state.counters["fast_modes"] = static_cast<double>(synth.fastModes().size());
+}
+
+BENCHMARK_CAPTURE(BM_SynthChannels, recurrence_6ch, Backend::Recurrence)->Apply(synthArgs);
+BENCHMARK_CAPTURE(BM_SynthChannels, fft_6ch, Backend::Fft)->Apply(synthArgs);
 
 }  // namespace
 

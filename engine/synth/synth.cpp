@@ -37,6 +37,7 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
   k_ = p_.omega.cwiseProduct(p_.omega);
   minv_ = p_.gen_mass.cwiseInverse();
   f_.setZero(p_.window, m_);
+  xr_.setZero(2, m_);
   is_fast_.assign(m_, 0);
   for (int j = 0; j < m_; ++j) slow_.push_back(j);
   if (p_.backend != Backend::Fft) return;
@@ -173,16 +174,27 @@ void Synth::process(SynthState& st, const stream::Chunk& u, stream::Chunk& out,
 }
 
 void Synth::processRecurrence(SynthState& st, int rows, stream::Chunk& out) {
+  // The first sample: at rest at the start of the run, else one step from the carry.
   for (int j = 0; j < m_; ++j) {
     const ModeRecurrence& r = rec_[j];
-    // The first sample: at rest at the start of the run, else one step from the carry.
-    Eigen::Vector2d x = Eigen::Vector2d::Zero();
-    if (st.step > 0) x = r.a * st.x.col(j) + r.b0 * st.f(j) + r.b1 * f_(0, j);
-    for (int i = 0;; ++i) {
-      out.data(i, j) = x(0);
-      out.data(i, m_ + j) = x(1);
-      if (i + 1 == rows) break;
-      x = r.a * x + r.b0 * f_(i, j) + r.b1 * f_(i + 1, j);
+    xr_.col(j) = st.step > 0 ? Eigen::Vector2d(r.a * st.x.col(j) + r.b0 * st.f(j) + r.b1 * f_(0, j))
+                             : Eigen::Vector2d::Zero();
+  }
+  // Sample by sample (the chunks are row-major), every mode one step.
+  for (int i = 0;; ++i) {
+    double* q = &out.data(i, 0);
+    for (int j = 0; j < m_; ++j) {
+      q[j] = xr_(0, j);
+      q[m_ + j] = xr_(1, j);
+    }
+    if (i + 1 == rows) break;
+    const double* f0 = &f_(i, 0);
+    const double* f1 = &f_(i + 1, 0);
+    for (int j = 0; j < m_; ++j) {
+      const ModeRecurrence& r = rec_[j];
+      const double x0 = xr_(0, j), x1 = xr_(1, j);
+      xr_(0, j) = r.a(0, 0) * x0 + r.a(0, 1) * x1 + r.b0(0) * f0[j] + r.b1(0) * f1[j];
+      xr_(1, j) = r.a(1, 0) * x0 + r.a(1, 1) * x1 + r.b0(1) * f0[j] + r.b1(1) * f1[j];
     }
   }
 }

@@ -78,6 +78,7 @@ class Synth {
   std::vector<ModeRecurrence> rec_;
   Eigen::VectorXd c_, k_, minv_;  // 2ζω, ω², 1/M
   stream::RowMatrix f_;           // window × modes: modal forces of the current window
+  Eigen::MatrixXd xr_;            // 2 × modes: the recurrence's running state
   // FFT backend: size n_ ≥ 2·window, spectra of the truncated impulse responses.
   int n_ = 0;
   int nc_ = 0;                    // n_/2 + 1 complex bins
