@@ -206,17 +206,17 @@ timehist::MotionParams readMotion(TableReader& root) {
   return m;
 }
 
-// output_dt must be a whole multiple of dt: r = output_dt/dt, |r − round(r)| ≤ 1e-9·r.
-int outputStride(TableReader& r, double dt, double output_dt) {
-  const double ratio = output_dt / dt;
+// `key` must be a whole multiple of `base_key`: r = value/base, |r − round(r)| ≤ 1e-9·r.
+int wholeMultiple(TableReader& r, const char* key, double value, const char* base_key, double base) {
+  const double ratio = value / base;
   const double whole = std::round(ratio);
   if (std::abs(ratio - whole) > 1e-9 * ratio) {
-    r.fail("output_dt", r.seen("output_dt", output_dt),
-           "a whole multiple of dt = " + shortest(dt) + " [time]; nearest are " +
-               roundedText(std::floor(ratio) * dt) + " and " + roundedText(std::ceil(ratio) * dt));
+    r.fail(key, r.seen(key, value),
+           std::string("a whole multiple of ") + base_key + " = " + shortest(base) + " [time]; nearest are " +
+               roundedText(std::floor(ratio) * base) + " and " + roundedText(std::ceil(ratio) * base));
   }
   if (whole > kNoLimit)
-    r.fail("output_dt", r.seen("output_dt", output_dt), "at most " + std::to_string(kNoLimit) + " times dt");
+    r.fail(key, r.seen(key, value), "at most " + std::to_string(kNoLimit) + " times " + base_key);
   return static_cast<int>(whole);
 }
 
@@ -236,7 +236,15 @@ AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam
   a.output_dt = r.real("output_dt", kPositiveTime, a.output_dt);
   if (a.output_dt < a.dt)
     r.fail("output_dt", r.seen("output_dt", a.output_dt), "at least dt = " + shortest(a.dt) + " [time]");
-  a.output_stride = outputStride(r, a.dt, a.output_dt);
+  a.output_stride = wholeMultiple(r, "output_dt", a.output_dt, "dt", a.dt);
+  // The synthesis step: the time history's by default, or a whole multiple of it.
+  a.fd_dt = r.real("fd_dt", kPositiveTime, a.dt);
+  if (a.fd_dt < a.dt)
+    r.fail("fd_dt", r.seen("fd_dt", a.fd_dt), "at least dt = " + shortest(a.dt) + " [time]");
+  a.fd_stride = wholeMultiple(r, "fd_dt", a.fd_dt, "dt", a.dt);
+  if (a.output_stride % a.fd_stride != 0)
+    r.fail("output_dt", r.seen("output_dt", a.output_dt),
+           "a whole multiple of fd_dt = " + shortest(a.fd_dt) + " [time]");
   a.window = r.integer("window", 16, kNoLimit, "a window length in samples", a.window);
   const SynthChoice synths[] = {SynthChoice::Auto, SynthChoice::Fft, SynthChoice::Recurrence};
   a.synth = synths[r.choice("synth", {synthChoiceName(synths[0]), synthChoiceName(synths[1]),

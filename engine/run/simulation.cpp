@@ -70,8 +70,8 @@ synth::SynthParams synthParams(const structure::ModalModel& modes,
   for (size_t g = 0; g < gears.size(); ++g) {
     p.participation.col(static_cast<int>(g)) = modes.wRow(gears[g].node).tail(mf).transpose();
   }
-  p.dt = a.dt;
-  p.window = a.window;
+  p.dt = a.dt * a.fd_stride;
+  p.window = a.window / a.fd_stride + 2;  // the most synthesis samples one window holds
   p.backend = backend;
   if (backend == synth::Backend::Fft) {
     // The load channels as outputs: fast modes go straight into transfer functions.
@@ -120,8 +120,15 @@ Simulation::Simulation(const Model& model)
     backend_ = chooseBackend(cfg.analysis.synth, load_modes_, ng, loads_.channels(), cfg.analysis);
     synth_ = std::make_unique<synth::Synth>(
         synthParams(load_modes_, cfg.gears, cfg.analysis, backend_, loads_));
-    u_ = stream::Chunk(w, ng, cfg.analysis.dt);
-    syn_ = stream::Chunk(w, 3 * synth_->modes(), cfg.analysis.dt);
+    const int k = cfg.analysis.fd_stride;
+    const int wc = w / k + 2;
+    const double fdt = cfg.analysis.dt * k;
+    if (k > 1) {
+      modal_c_ = stream::Chunk(wc, modal_.columns(), fdt);
+      gear_c_ = stream::Chunk(wc, gear_.columns(), fdt);
+    }
+    u_ = stream::Chunk(wc, ng, fdt);
+    syn_ = stream::Chunk(wc, 3 * synth_->modes(), fdt);
     // Load modes kept as modal outputs: rigid and every flexible mode not in the
     // synthesis's transfer functions (those are held at their statics here).
     std::vector<char> fast(pl, 0);
@@ -130,8 +137,8 @@ Simulation::Simulation(const Model& model)
       if (!fast[j]) keep_.push_back(j);
     }
     kept_loads_ = loads_.restricted(keep_, model.statics.q.head(pl));
-    load_modal_ = stream::Chunk(w, 3 * static_cast<int>(keep_.size()), cfg.analysis.dt);
-    fast_out_ = stream::Chunk(w, loads_.channels(), cfg.analysis.dt);
+    load_modal_ = stream::Chunk(wc, 3 * static_cast<int>(keep_.size()), fdt);
+    fast_out_ = stream::Chunk(wc, loads_.channels(), fdt);
   } else {
     for (int j = 0; j < pl; ++j) keep_.push_back(j);
   }
@@ -160,6 +167,7 @@ void Simulation::fillChannels(const loads::LoadRecovery& loads, const stream::Ch
   const int ng = static_cast<int>(m_.cfg.gears.size());
   out.first_step = modal.first_step;
   out.rows = modal.rows;
+  out.dt = modal.dt;
   int col = 0;
   for (loads::GearQuantity q : gear_q_) {
     const int block = static_cast<int>(q);  // gear chunk blocks follow GearQuantity order
@@ -170,25 +178,26 @@ void Simulation::fillChannels(const loads::LoadRecovery& loads, const stream::Ch
   loads.apply(modal, gear, out, col);
 }
 
-void Simulation::synthesize(SimulationState& st) {
+void Simulation::synthesize(SimulationState& st, const stream::Chunk& modal,
+                            const stream::Chunk& gear) {
   const int ng = static_cast<int>(fs0_.size());
-  const int rows = modal_.rows;
+  const int rows = modal.rows;
   const int pt = th_.modes(), pk = static_cast<int>(keep_.size()), mf = synth_->modes();
   // Strut-force increments about the static state drive the linear modes.
-  u_.first_step = modal_.first_step;
+  u_.first_step = modal.first_step;
   u_.rows = rows;
   for (int i = 0; i < rows; ++i) {
-    for (int g = 0; g < ng; ++g) u_.data(i, g) = gear_.data(i, g) - fs0_[g];
+    for (int g = 0; g < ng; ++g) u_.data(i, g) = gear.data(i, g) - fs0_[g];
   }
   synth_->process(st.synth, u_, syn_, &fast_out_);
   // Kept load modes: rigid from the time history, flexible from the synthesis plus statics.
-  load_modal_.first_step = modal_.first_step;
+  load_modal_.first_step = modal.first_step;
   load_modal_.rows = rows;
   for (int i = 0; i < rows; ++i) {
     for (int k = 0; k < pk; ++k) {
       const int j = keep_[k];
       if (j < 2) {
-        for (int b = 0; b < 3; ++b) load_modal_.data(i, b * pk + k) = modal_.data(i, b * pt + j);
+        for (int b = 0; b < 3; ++b) load_modal_.data(i, b * pk + k) = modal.data(i, b * pt + j);
         continue;
       }
       load_modal_.data(i, k) = m_.statics.q(j) + syn_.data(i, j - 2);
@@ -198,19 +207,43 @@ void Simulation::synthesize(SimulationState& st) {
   }
 }
 
+namespace {
+
+// The rows of `in` on the grid of every k-th step, into `out` (k > 1).
+void decimate(const stream::Chunk& in, int k, stream::Chunk& out) {
+  out.first_step = (in.first_step + k - 1) / k;
+  out.rows = 0;
+  for (int i = 0; i < in.rows; ++i) {
+    if ((in.first_step + i) % k == 0) out.data.row(out.rows++) = in.data.row(i);
+  }
+}
+
+}  // namespace
+
 void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& sinks,
                          stream::Summary* summary) {
-  const int stride = m_.cfg.analysis.output_stride;
-  const int rows = static_cast<int>(std::min<long>(out_.capacity(), n_samples_ - st.th.step));
+  const int k = hybrid_ ? m_.cfg.analysis.fd_stride : 1;
+  const int stride = m_.cfg.analysis.output_stride / k;  // on the grid of the channels
+  const int rows = static_cast<int>(std::min<long>(modal_.capacity(), n_samples_ - st.th.step));
   // The stream: time history → (synthesis) → loads → summary and sinks.
   th_.process(st.th, rows, modal_, gear_);
   if (hybrid_) {
-    synthesize(st);
-    fillChannels(kept_loads_, load_modal_, gear_, out_);
+    // The synthesis step may be a multiple of the time history's: its samples of the forces.
+    const stream::Chunk* mc = &modal_;
+    const stream::Chunk* gc = &gear_;
+    if (k > 1) {
+      decimate(modal_, k, modal_c_);
+      decimate(gear_, k, gear_c_);
+      mc = &modal_c_;
+      gc = &gear_c_;
+      if (mc->rows == 0) return;
+    }
+    synthesize(st, *mc, *gc);
+    fillChannels(kept_loads_, load_modal_, *gc, out_);
     if (!synth_->fastModes().empty()) {
       // The fast modes' part of the load channels, from the transfer functions.
       const int col0 = out_.columns() - loads_.channels();
-      for (int i = 0; i < rows; ++i) {
+      for (int i = 0; i < out_.rows; ++i) {
         for (int c = 0; c < loads_.channels(); ++c) out_.data(i, col0 + c) += fast_out_.data(i, c);
       }
     }
@@ -219,7 +252,7 @@ void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& 
   }
   if (summary) summary->update(out_);
   for (stream::Sink* s : sinks) s->write(out_, stride);
-  for (int i = 0; i < rows; ++i) output_rows_ += (out_.first_step + i) % stride == 0;
+  for (int i = 0; i < out_.rows; ++i) output_rows_ += (out_.first_step + i) % stride == 0;
 }
 
 RunStats Simulation::run(const std::vector<stream::Sink*>& sinks, stream::Summary* summary,

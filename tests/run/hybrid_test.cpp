@@ -175,3 +175,24 @@ TEST(Hybrid, SteadyStateLoopDoesNotAllocate) {
     }
   }
 }
+
+TEST(Hybrid, CoarserSynthesisStepIsWindowInvariantAndSecondOrder) {
+  // The source's setting: forces sampled every k-th step, first-order hold between.
+  const MemorySink fine = runSets(hybrid({"motion.duration=6.0"}));
+  std::vector<double> err;
+  for (const char* fd : {"0.002", "0.001", "0.0005"}) {
+    const std::string key = std::string("analysis.fd_dt=") + fd;
+    const MemorySink whole = runSets(hybrid({key, "motion.duration=6.0", "analysis.window=24001"}));
+    for (const char* w : {"16", "1000"}) {
+      EXPECT_LT(maxRelDiff(whole, runSets(hybrid({key, "motion.duration=6.0", std::string("analysis.window=") + w}))),
+                1e-12)
+          << fd << " window " << w;
+    }
+    err.push_back(maxRelDiff(fine, whole, true));
+  }
+  for (size_t k = 0; k + 1 < err.size(); ++k) {
+    const double rate = std::log2(err[k] / err[k + 1]);
+    std::printf("fd_dt halved: load error %.3e -> %.3e of range, order %.3f\n", err[k], err[k + 1], rate);
+    EXPECT_GT(rate, 1.8);
+  }
+}

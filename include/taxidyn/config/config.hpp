@@ -26,6 +26,8 @@ struct AnalysisParams {
   double dt = 0.00025;      // integration step [time]
   double output_dt = 0.002; // output step, a whole multiple of dt [time]
   int output_stride = 8;    // output_dt / dt, derived [-]
+  double fd_dt = 0.00025;   // synthesis step (hybrid), a whole multiple of dt [time]
+  int fd_stride = 1;        // fd_dt / dt, derived [-]
   int window = 4096;        // samples per window / chunk [-], ≥ 16
   SynthChoice synth = SynthChoice::Auto;  // synthesis backend of the hybrid
 };

@@ -72,7 +72,7 @@ class Simulation {
   void fillChannels(const loads::LoadRecovery& loads, const stream::Chunk& modal,
                     const stream::Chunk& gear, stream::Chunk& out) const;
   // Hybrid: synthesize the load modes from the time history's strut forces.
-  void synthesize(SimulationState& st);
+  void synthesize(SimulationState& st, const stream::Chunk& modal, const stream::Chunk& gear);
 
   const Model& m_;
   bool hybrid_;
@@ -90,7 +90,9 @@ class Simulation {
   std::vector<double> fs0_;  // static strut force per gear [force]
   long n_samples_;
   long output_rows_ = 0;
-  stream::Chunk modal_, gear_, u_, syn_, load_modal_, fast_out_, out_;
+  stream::Chunk modal_, gear_;                // time history, every dt
+  stream::Chunk modal_c_, gear_c_;            // the same on the synthesis grid (fd_dt > dt)
+  stream::Chunk u_, syn_, load_modal_, fast_out_, out_;
 };
 
 }  // namespace taxidyn::run
