@@ -61,6 +61,12 @@ LoadRecovery::LoadRecovery(const structure::ModalModel& modes,
     names_.push_back("node" + std::to_string(node + 1) + ".acc");
     units_.push_back("length/time^2");
   }
+  joinMaps();
+}
+
+void LoadRecovery::joinMaps() {
+  amap_.resize(channels(), 3 * p_);
+  amap_ << aq_, av_, aa_;
 }
 
 void LoadRecovery::addCut(const structure::ModalModel& m, const std::vector<int>& gear_nodes,
@@ -129,6 +135,7 @@ LoadRecovery LoadRecovery::restricted(const std::vector<int>& keep,
     r.aa_.col(k) = aa_.col(j);
     r.c_ -= aq_.col(j) * q_fixed(j);
   }
+  r.joinMaps();
   return r;
 }
 
@@ -136,17 +143,14 @@ void LoadRecovery::apply(const stream::Chunk& modal, const stream::Chunk& forces
                          stream::Chunk& out, int col0) const {
   const int nc = channels();
   const int ng = static_cast<int>(af_.cols());
+  // One matrix-vector product per sample: y = [A_q A_v A_a]·[q; q̇; q̈] + A_f·F + c.
   for (int i = 0; i < modal.rows; ++i) {
-    const double* q = &modal.data(i, 0);
-    const double* f = &forces.data(i, 0);
-    for (int c = 0; c < nc; ++c) {
-      double y = c_(c);
-      for (int j = 0; j < p_; ++j) {
-        y += aq_(c, j) * q[j] + av_(c, j) * q[p_ + j] + aa_(c, j) * q[2 * p_ + j];
-      }
-      for (int g = 0; g < ng; ++g) y += af_(c, g) * f[g];
-      out.data(i, col0 + c) = y;
-    }
+    const Eigen::Map<const Eigen::VectorXd> x(&modal.data(i, 0), 3 * p_);
+    const Eigen::Map<const Eigen::VectorXd> f(&forces.data(i, 0), ng);
+    Eigen::Map<Eigen::VectorXd> y(&out.data(i, col0), nc);
+    y.noalias() = amap_ * x;
+    y.noalias() += af_ * f;
+    y += c_;
   }
 }
 

@@ -43,9 +43,11 @@ class LoadRecovery {
  private:
   void addCut(const structure::ModalModel& m, const std::vector<int>& gear_nodes,
               const CutParams& cut, Recovery rec);
+  void joinMaps();  // amap_ = [aq_ av_ aa_]
   int p_;
   std::vector<std::string> names_, units_;
   Eigen::MatrixXd aq_, av_, aa_, af_;
+  Eigen::MatrixXd amap_;  // channels × 3p, the modal part applied per sample
   Eigen::VectorXd c_;
 };
 
