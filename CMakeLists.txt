@@ -9,6 +9,14 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# Link-time optimization in Release: the physics calls across stage libraries sit in
+# the innermost loop (strut and tire laws, profile queries).
+include(CheckIPOSupported)
+check_ipo_supported(RESULT _ipo OUTPUT _ipo_msg LANGUAGES CXX)
+if(_ipo)
+  set(CMAKE_INTERPROCEDURAL_OPTIMIZATION_RELEASE ON)
+endif()
+
 option(TAXIDYN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TAXIDYN_BUILD_TESTS "Build the test suite" ON)
 option(TAXIDYN_BUILD_BENCH "Build the benchmarks" ON)

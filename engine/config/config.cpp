@@ -249,6 +249,11 @@ AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam
   const SynthChoice synths[] = {SynthChoice::Auto, SynthChoice::Fft, SynthChoice::Recurrence};
   a.synth = synths[r.choice("synth", {synthChoiceName(synths[0]), synthChoiceName(synths[1]),
                                       synthChoiceName(synths[2])}, 0)];
+  const Integrator integrators[] = {Integrator::Rk4, Integrator::Dopri5};
+  a.integrator = integrators[r.choice("integrator", {"rk4", "dopri5"},
+                                      a.integrator == Integrator::Rk4 ? 0 : 1)];
+  a.tolerance = r.real("tolerance", {Sign::Positive, "-"}, a.tolerance);
+  if (a.tolerance >= 1e-2) r.fail("tolerance", r.seen("tolerance", a.tolerance), "below 1e-2");
   r.finish();
   return a;
 }

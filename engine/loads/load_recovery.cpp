@@ -145,12 +145,16 @@ void LoadRecovery::apply(const stream::Chunk& modal, const stream::Chunk& forces
   const int ng = static_cast<int>(af_.cols());
   // One matrix-vector product per sample: y = [A_q A_v A_a]·[q; q̇; q̈] + A_f·F + c.
   for (int i = 0; i < modal.rows; ++i) {
-    const Eigen::Map<const Eigen::VectorXd> x(&modal.data(i, 0), 3 * p_);
-    const Eigen::Map<const Eigen::VectorXd> f(&forces.data(i, 0), ng);
-    Eigen::Map<Eigen::VectorXd> y(&out.data(i, col0), nc);
-    y.noalias() = amap_ * x;
-    y.noalias() += af_ * f;
-    y += c_;
+    const double* x = &modal.data(i, 0);
+    const double* f = &forces.data(i, 0);
+    double* y = &out.data(i, col0);
+    for (int c = 0; c < nc; ++c) {
+      const double* a = &amap_(c, 0);  // row-major: contiguous per channel
+      double v = c_(c);
+      for (int j = 0; j < 3 * p_; ++j) v += a[j] * x[j];
+      for (int g = 0; g < ng; ++g) v += af_(c, g) * f[g];
+      y[c] = v;
+    }
   }
 }
 

@@ -56,6 +56,14 @@ synth::Backend chooseBackend(config::SynthChoice c, const structure::ModalModel&
   return fft < rec ? synth::Backend::Fft : synth::Backend::Recurrence;
 }
 
+timehist::IntegratorParams integratorParams(const config::AnalysisParams& a) {
+  timehist::IntegratorParams ip;
+  ip.scheme = a.integrator == config::Integrator::Dopri5 ? timehist::Scheme::Dopri5
+                                                          : timehist::Scheme::Rk4;
+  ip.tolerance = a.tolerance;
+  return ip;
+}
+
 synth::SynthParams synthParams(const structure::ModalModel& modes,
                                const std::vector<gear::GearParams>& gears,
                                const config::AnalysisParams& a, synth::Backend backend,
@@ -91,7 +99,7 @@ Simulation::Simulation(const Model& model)
       load_modes_(model.modes.truncated(hybrid_ ? model.cfg.analysis.fd_modes
                                                 : model.cfg.analysis.th_modes)),
       th_(th_modes_, model.cfg.gears, model.statics, model.runway, model.cfg.motion,
-          model.cfg.analysis.dt),
+          model.cfg.analysis.dt, integratorParams(model.cfg.analysis)),
       loads_(load_modes_, gearNodes(model.cfg.gears), model.cfg.cuts, model.cfg.output),
       kept_loads_(loads_),
       gear_q_(model.cfg.output.gear_channels) {

@@ -38,6 +38,17 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
   minv_ = p_.gen_mass.cwiseInverse();
   f_.setZero(p_.window, m_);
   xr_.setZero(2, m_);
+  // Flat copies for the per-sample loops: coefficients by kind, participation by mode.
+  coef_.assign(8 * static_cast<size_t>(m_), 0.0);
+  for (int j = 0; j < m_; ++j) {
+    const ModeRecurrence& r = rec_[j];
+    const double c[8] = {r.a(0, 0), r.a(0, 1), r.a(1, 0), r.a(1, 1), r.b0(0), r.b0(1), r.b1(0), r.b1(1)};
+    for (int q = 0; q < 8; ++q) coef_[q * m_ + j] = c[q];
+  }
+  pf_.resize(static_cast<size_t>(m_) * inputs());
+  for (int j = 0; j < m_; ++j) {
+    for (int g = 0; g < inputs(); ++g) pf_[j * inputs() + g] = p_.participation(j, g);
+  }
   is_fast_.assign(m_, 0);
   for (int j = 0; j < m_; ++j) slow_.push_back(j);
   if (p_.backend != Backend::Fft) return;
@@ -143,10 +154,13 @@ SynthState Synth::initialState() const {
 void Synth::modalForces(const stream::Chunk& u) {
   const int ni = inputs();
   for (int i = 0; i < u.rows; ++i) {
+    const double* ui = &u.data(i, 0);
+    double* fi = &f_(i, 0);
     for (int j : slow_) {
+      const double* pj = &pf_[j * ni];
       double f = 0.0;
-      for (int g = 0; g < ni; ++g) f += p_.participation(j, g) * u.data(i, g);
-      f_(i, j) = f;
+      for (int g = 0; g < ni; ++g) f += pj[g] * ui[g];
+      fi[j] = f;
     }
   }
 }
@@ -181,20 +195,22 @@ void Synth::processRecurrence(SynthState& st, int rows, stream::Chunk& out) {
                              : Eigen::Vector2d::Zero();
   }
   // Sample by sample (the chunks are row-major), every mode one step.
+  const double *a00 = &coef_[0], *a01 = a00 + m_, *a10 = a01 + m_, *a11 = a10 + m_;
+  const double *b0q = a11 + m_, *b0v = b0q + m_, *b1q = b0v + m_, *b1v = b1q + m_;
+  double* xq = &xr_(0, 0);  // xr_ is 2 × m column-major: q at 2j, q̇ at 2j+1
   for (int i = 0;; ++i) {
     double* q = &out.data(i, 0);
     for (int j = 0; j < m_; ++j) {
-      q[j] = xr_(0, j);
-      q[m_ + j] = xr_(1, j);
+      q[j] = xq[2 * j];
+      q[m_ + j] = xq[2 * j + 1];
     }
     if (i + 1 == rows) break;
     const double* f0 = &f_(i, 0);
     const double* f1 = &f_(i + 1, 0);
     for (int j = 0; j < m_; ++j) {
-      const ModeRecurrence& r = rec_[j];
-      const double x0 = xr_(0, j), x1 = xr_(1, j);
-      xr_(0, j) = r.a(0, 0) * x0 + r.a(0, 1) * x1 + r.b0(0) * f0[j] + r.b1(0) * f1[j];
-      xr_(1, j) = r.a(1, 0) * x0 + r.a(1, 1) * x1 + r.b0(1) * f0[j] + r.b1(1) * f1[j];
+      const double x0 = xq[2 * j], x1 = xq[2 * j + 1];
+      xq[2 * j] = a00[j] * x0 + a01[j] * x1 + b0q[j] * f0[j] + b1q[j] * f1[j];
+      xq[2 * j + 1] = a10[j] * x0 + a11[j] * x1 + b0v[j] * f0[j] + b1v[j] * f1[j];
     }
   }
 }
@@ -264,11 +280,11 @@ void Synth::processFast(SynthState& st, int rows, stream::Chunk& outputs) {
 }
 
 void Synth::accelerations(int rows, stream::Chunk& out) const {
+  const double *minv = minv_.data(), *c = c_.data(), *k = k_.data();
   for (int i = 0; i < rows; ++i) {
-    for (int j : slow_) {
-      out.data(i, 2 * m_ + j) =
-          minv_(j) * f_(i, j) - c_(j) * out.data(i, m_ + j) - k_(j) * out.data(i, j);
-    }
+    double* q = &out.data(i, 0);
+    const double* f = &f_(i, 0);
+    for (int j : slow_) q[2 * m_ + j] = minv[j] * f[j] - c[j] * q[m_ + j] - k[j] * q[j];
   }
 }
 

@@ -11,13 +11,13 @@ namespace taxidyn::timehist {
 TimeHistory::TimeHistory(const structure::ModalModel& modes,
                          const std::vector<gear::GearParams>& gears,
                          const StaticEquilibrium& statics, const runway::Profile& runway,
-                         const MotionParams& motion, double dt, Breakpoints breaks)
+                         const MotionParams& motion, double dt, IntegratorParams ip)
     : p_(modes.modes()),
       gears_(gears),
       runway_(&runway),
       speed_(motion.speed),
       dt_(dt),
-      breaks_mode_(breaks) {
+      ip_(ip) {
   const int ng = static_cast<int>(gears.size());
   const double fore = modes.beam.x(gears.front().node);
   phig_.resize(p_, ng);
@@ -39,6 +39,7 @@ TimeHistory::TimeHistory(const structure::ModalModel& modes,
   minv_ = modes.gen_mass.cwiseInverse();
   const int n = 2 * p_ + 2 * ng;
   work_.resize(n);
+  for (Eigen::VectorXd* v : {&xs_, &xe_, &err_}) v->setZero(n);
   dfs_.assign(ng, 0.0);
   piece_.assign(ng, 0.0);
   breaks_.reserve(64);
@@ -46,7 +47,42 @@ TimeHistory::TimeHistory(const structure::ModalModel& modes,
 }
 
 TimeHistoryState TimeHistory::initialState() const {
-  return {0, Eigen::VectorXd::Zero(2 * p_ + 2 * gears())};
+  const int n = 2 * p_ + 2 * gears();
+  TimeHistoryState st;
+  st.x = Eigen::VectorXd::Zero(n);
+  if (ip_.scheme == Scheme::Dopri5) {
+    st.x0 = Eigen::VectorXd::Zero(n);
+    st.k = Eigen::MatrixXd::Zero(n, 7);
+    st.h_next = dt_;
+  }
+  return st;
+}
+
+void TimeHistory::process(TimeHistoryState& st, int rows, stream::Chunk& modal,
+                          stream::Chunk& gear) {
+  modal.first_step = gear.first_step = st.step;
+  modal.rows = gear.rows = rows;
+  if (ip_.scheme == Scheme::Dopri5) {
+    processDopri(st, rows, modal, gear);
+  } else {
+    processRk4(st, rows, modal, gear);
+  }
+}
+
+void TimeHistory::record(int i, const Eigen::VectorXd& x, stream::Chunk& modal,
+                         stream::Chunk& gear) const {
+  const int ng = gears();
+  for (int j = 0; j < p_; ++j) {
+    modal.data(i, j) = q0_(j) + x(j);
+    modal.data(i, p_ + j) = x(p_ + j);
+    modal.data(i, 2 * p_ + j) = work_.k1(p_ + j);
+  }
+  for (int g = 0; g < ng; ++g) {
+    gear.data(i, g) = eval_[g].strut_force;
+    gear.data(i, ng + g) = eval_[g].tire_force;
+    gear.data(i, 2 * ng + g) = eval_[g].stroke;
+    gear.data(i, 3 * ng + g) = eval_[g].stroke_rate;
+  }
 }
 
 void TimeHistory::rhs(double t, const Eigen::VectorXd& x, const double* x_piece,
@@ -97,19 +133,17 @@ void TimeHistory::rhs(double t, const Eigen::VectorXd& x, const double* x_piece,
   }
 }
 
-void TimeHistory::process(TimeHistoryState& st, int rows, stream::Chunk& modal,
-                          stream::Chunk& gear) {
+void TimeHistory::processRk4(TimeHistoryState& st, int rows, stream::Chunk& modal,
+                             stream::Chunk& gear) {
   const int ng = gears();
   const double eps = 1e-9 * dt_;
-  modal.first_step = gear.first_step = st.step;
-  modal.rows = gear.rows = rows;
   for (int i = 0; i < rows; ++i) {
     const double a = static_cast<double>(st.step) * dt_;
     const double b = static_cast<double>(st.step + 1) * dt_;
     // Split the step at every time a wheel crosses a profile breakpoint.
     breaks_.clear();
     breaks_.push_back(a);
-    for (int g = 0; g < ng && breaks_mode_ == Breakpoints::Split; ++g) {
+    for (int g = 0; g < ng && ip_.breaks == Breakpoints::Split; ++g) {
       double xb = runway_->nextBreak(gearPosition(g, a));
       for (; xb < runway::kNoBreak; xb = runway_->nextBreak(xb)) {
         const double tb = (xb - x0_[g]) / speed_;
@@ -128,17 +162,7 @@ void TimeHistory::process(TimeHistoryState& st, int rows, stream::Chunk& modal,
       if (k == 0) {
         // The sample at t_n: state and derivative (right-hand pieces at a kink).
         rhs(a, st.x, piece_.data(), work_.k1, eval_.data());
-        for (int j = 0; j < p_; ++j) {
-          modal.data(i, j) = q0_(j) + st.x(j);
-          modal.data(i, p_ + j) = st.x(p_ + j);
-          modal.data(i, 2 * p_ + j) = work_.k1(p_ + j);
-        }
-        for (int g = 0; g < ng; ++g) {
-          gear.data(i, g) = eval_[g].strut_force;
-          gear.data(i, ng + g) = eval_[g].tire_force;
-          gear.data(i, 2 * ng + g) = eval_[g].stroke;
-          gear.data(i, 3 * ng + g) = eval_[g].stroke_rate;
-        }
+        record(i, st.x, modal, gear);
       }
       auto f = [&](double t, const Eigen::VectorXd& x, Eigen::VectorXd& xdot) {
         rhs(t, x, piece_.data(), xdot, nullptr);

@@ -163,7 +163,7 @@ TEST(Cli, UnknownSubcommandIsAUsageError) {
 TEST(Cli, UnstableStepStopsWithANumericalFaultNamingTimeAndGear) {
   // 26 modes at dt = 0.004: ω·dt ≈ 3.7 for the highest mode, beyond RK4's stability limit.
   const fs::path out = scratch() / "unstable.csv";
-  const Result r = taxidyn("run " + reference() + " -q --set analysis.th_modes=26 --set analysis.dt=0.004" +
+  const Result r = taxidyn("run " + reference() + " -q --set analysis.integrator=rk4 --set analysis.th_modes=26 --set analysis.dt=0.004" +
                            " --set analysis.output_dt=0.004 -o " + out.string());
   EXPECT_EQ(r.status, 3) << r.err;
   EXPECT_NE(r.err.find("numerical fault at t = "), std::string::npos) << r.err;

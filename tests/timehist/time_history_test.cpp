@@ -39,9 +39,9 @@ double rk4OscillatorError(double w, double z, double dt, double t_end) {
 
 // Strut forces of both gears at every `every`-th sample of a time history.
 std::vector<double> strutForces(const run::Model& m, int p, double dt, double t_end, int every,
-                                timehist::Breakpoints mode) {
+                                timehist::IntegratorParams ip) {
   const structure::ModalModel modes = m.modes.truncated(p);
-  timehist::TimeHistory th(modes, m.cfg.gears, m.statics, m.runway, m.cfg.motion, dt, mode);
+  timehist::TimeHistory th(modes, m.cfg.gears, m.statics, m.runway, m.cfg.motion, dt, ip);
   const int w = 1000;
   stream::Chunk modal(w, 3 * p, dt), gear(w, 4 * th.gears(), dt);
   timehist::TimeHistoryState st = th.initialState();
@@ -70,7 +70,9 @@ std::vector<double> observedOrders(const run::Model& m, timehist::Breakpoints mo
   std::vector<std::vector<double>> runs;
   for (int k = 0; k < 4; ++k) {
     const double dt = 0.001 / (1 << k);
-    runs.push_back(strutForces(m, 14, dt, t_end, 2 << k, mode));  // common grid of 0.002
+    timehist::IntegratorParams ip;
+    ip.breaks = mode;
+    runs.push_back(strutForces(m, 14, dt, t_end, 2 << k, ip));  // common grid of 0.002
   }
   std::vector<double> rates;
   for (int k = 0; k + 2 < 4; ++k) {
@@ -151,4 +153,22 @@ TEST(TimeHistory, FlatRunwayStaysStatic) {
     for (const auto& r : sink.rows) dev = std::max(dev, std::abs(r[c + 1] - sim.staticValues()[c]));
     EXPECT_LT(dev, 1e-9 * fs_static) << sim.channelNames()[c];
   }
+}
+
+TEST(TimeHistory, Dopri5MatchesTheRk4ReferenceToItsTolerance) {
+  // Reference: RK4 (order 4, kinks split) at dt/4; the adaptive scheme's dense output
+  // on the same samples at dt, as its tolerance tightens.
+  const run::Model m = run::buildModel(taxidyn::testing::referenceConfig());
+  const std::vector<double> ref = strutForces(m, 14, 0.0000625, 6.0, 32, {});
+  std::vector<double> err;
+  for (double tol : {1e-6, 1e-8, 1e-10}) {
+    timehist::IntegratorParams ip;
+    ip.scheme = timehist::Scheme::Dopri5;
+    ip.tolerance = tol;
+    err.push_back(maxDiff(strutForces(m, 14, 0.00025, 6.0, 8, ip), ref));
+    std::printf("dopri5 tolerance %.0e: max strut-force error %.3e (range ~1e4)\n", tol, err.back());
+  }
+  EXPECT_LT(err[1], 1e-3);          // default tolerance: 1e-7 of the strut-force range
+  EXPECT_LT(err[2], 1e-4);
+  EXPECT_GT(err[0] / err[2], 100);  // the error follows the tolerance
 }

@@ -15,6 +15,9 @@ namespace taxidyn::config {
 enum class Method { TimeHistory, Hybrid };  // "time-history", "hybrid"
 const char* methodName(Method m);
 
+// Scheme of the time history: fixed-step RK4 at dt, or adaptive Dormand–Prince 5(4).
+enum class Integrator { Rk4, Dopri5 };  // "rk4", "dopri5"
+
 // Backend of the hybrid's synthesis; Auto picks the faster for the model at hand.
 enum class SynthChoice { Auto, Fft, Recurrence };  // "auto", "fft", "recurrence"
 const char* synthChoiceName(SynthChoice s);
@@ -28,8 +31,10 @@ struct AnalysisParams {
   int output_stride = 8;    // output_dt / dt, derived [-]
   double fd_dt = 0.00025;   // synthesis step (hybrid), a whole multiple of dt [time]
   int fd_stride = 1;        // fd_dt / dt, derived [-]
-  int window = 4096;        // samples per window / chunk [-], ≥ 16
+  int window = 1024;        // samples per window / chunk [-], ≥ 16
   SynthChoice synth = SynthChoice::Auto;  // synthesis backend of the hybrid
+  Integrator integrator = Integrator::Dopri5;  // scheme of the time history
+  double tolerance = 1e-8;  // dopri5: relative local error per step [-]
 };
 
 struct RunConfig {

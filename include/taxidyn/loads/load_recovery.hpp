@@ -47,7 +47,7 @@ class LoadRecovery {
   int p_;
   std::vector<std::string> names_, units_;
   Eigen::MatrixXd aq_, av_, aa_, af_;
-  Eigen::MatrixXd amap_;  // channels × 3p, the modal part applied per sample
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> amap_;  // channels × 3p
   Eigen::VectorXd c_;
 };
 

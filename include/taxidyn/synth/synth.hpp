@@ -79,6 +79,8 @@ class Synth {
   Eigen::VectorXd c_, k_, minv_;  // 2ζω, ω², 1/M
   stream::RowMatrix f_;           // window × modes: modal forces of the current window
   Eigen::MatrixXd xr_;            // 2 × modes: the recurrence's running state
+  std::vector<double> coef_;      // 8 × modes: A00 A01 A10 A11 B0q B0v B1q B1v, by kind
+  std::vector<double> pf_;        // modes × inputs, row-major participation
   // FFT backend: size n_ ≥ 2·window, spectra of the truncated impulse responses.
   int n_ = 0;
   int nc_ = 0;                    // n_/2 + 1 complex bins

@@ -17,9 +17,22 @@ namespace taxidyn::timehist {
 
 // Copyable checkpoint: restoring it and going on gives bit-identical output.
 struct TimeHistoryState {
-  long step = 0;      // current sample index, t = step·dt [-]
-  Eigen::VectorXd x;  // [Δq (p), q̇ (p), z_u (g), ż_u (g)]: increments about the static state
+  long step = 0;      // next sample to write, t = step·dt [-]
+  Eigen::VectorXd x;  // [Δq (p), q̇ (p), z_u (g), ż_u (g)], increments about the static state:
+                      // at sample `step` (RK4), at the end of the current step (adaptive)
+  // Adaptive scheme only: the current step [t0, t0 + h] and its dense output.
+  double t0 = 0.0;        // start of the current step [time]
+  double h = 0.0;         // its length, 0 before the first step [time]
+  double h_next = 0.0;    // proposed length of the next step [time]
+  bool fsal = false;      // k.col(6) is f at the step's end on the next step's pieces
+  Eigen::VectorXd x0;     // state at t0
+  Eigen::MatrixXd k;      // n × 7 stage derivatives of the current step
 };
+
+// The time integrator: classical RK4 at the output step, or Dormand–Prince 5(4) with
+// error control, its dense output on the output grid, and steps that end on every
+// runway breakpoint.
+enum class Scheme { Rk4, Dopri5 };
 
 // Per-gear quantities of one evaluation.
 struct GearEval {
@@ -33,13 +46,20 @@ struct GearEval {
 // scheme); Ignore steps over them (first order; kept to show the difference).
 enum class Breakpoints { Split, Ignore };
 
+struct IntegratorParams {
+  Scheme scheme = Scheme::Rk4;
+  double tolerance = 1e-9;                // Dopri5: relative error per step [-]
+  double max_step = 0.05;                 // Dopri5: longest step [time]
+  Breakpoints breaks = Breakpoints::Split;  // Rk4 only (Dopri5 always lands on them)
+};
+
 // Columns of the modal chunk: q (total), q̇, q̈, each p wide.
 // Columns of the gear chunk: for each quantity block (F_s, F_t, s, ṡ) one column per gear.
 class TimeHistory {
  public:
   TimeHistory(const structure::ModalModel& modes, const std::vector<gear::GearParams>& gears,
               const StaticEquilibrium& statics, const runway::Profile& runway,
-              const MotionParams& motion, double dt, Breakpoints breaks = Breakpoints::Split);
+              const MotionParams& motion, double dt, IntegratorParams ip = {});
 
   int modes() const { return p_; }
   int gears() const { return static_cast<int>(gears_.size()); }
@@ -55,18 +75,30 @@ class TimeHistory {
   // Counters: right-hand-side evaluations and steps split at breakpoints.
   long rhsEvaluations() const { return rhs_count_; }
   long splitSteps() const { return split_count_; }
+  // Adaptive scheme: accepted and rejected steps.
+  long acceptedSteps() const { return accepted_; }
+  long rejectedSteps() const { return rejected_; }
 
  private:
   // ẋ at (t, x); the profile piece of gear g is the one containing x_piece[g].
   void rhs(double t, const Eigen::VectorXd& x, const double* x_piece, Eigen::VectorXd& xdot,
            GearEval* eval);
 
+  void processRk4(TimeHistoryState& st, int rows, stream::Chunk& modal, stream::Chunk& gear);
+  void processDopri(TimeHistoryState& st, int rows, stream::Chunk& modal, stream::Chunk& gear);
+  // One accepted Dormand–Prince step from the end of the current one.
+  void dopriStep(TimeHistoryState& st);
+  // The first breakpoint time of any gear after t (+inf if none) [time].
+  double nextBreakTime(double t) const;
+  // Writes row i of the chunks from the state x at t (derivative in work_.k1).
+  void record(int i, const Eigen::VectorXd& x, stream::Chunk& modal, stream::Chunk& gear) const;
+
   int p_;
   std::vector<gear::GearParams> gears_;
   const runway::Profile* runway_;
   double speed_;
   double dt_;
-  Breakpoints breaks_mode_;
+  IntegratorParams ip_;
   std::vector<double> x0_;       // gear runway positions at t = 0 [length]
   std::vector<double> s0_, delta0_, fs0_, ft0_, mu_;  // static stroke, tire deflection, forces; unsprung mass
   Eigen::VectorXd q0_;           // static modal coordinates (p) [modal]
@@ -74,10 +106,12 @@ class TimeHistory {
   Eigen::VectorXd c_, k_, minv_; // 2ζω, ω², 1/M_j per mode
   // Work space (allocated once).
   Rk4Work work_;
+  Eigen::VectorXd xs_, xe_, err_;  // Dopri5 stage state, step end, error estimate
   std::vector<double> dfs_, piece_, breaks_;
   std::vector<GearEval> eval_;
   long rhs_count_ = 0;
   long split_count_ = 0;
+  long accepted_ = 0, rejected_ = 0;
 };
 
 }  // namespace taxidyn::timehist

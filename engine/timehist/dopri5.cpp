@@ -1,0 +1,147 @@
+// The adaptive scheme of the time history: Dormand–Prince 5(4) (Hairer, Nørsett &
+// Wanner, Solving ODEs I, DOPRI5) with its continuous extension, steps ending on
+// every runway breakpoint, outputs by dense output at the sample times.
+#include <algorithm>
+#include <cmath>
+
+#include "taxidyn/common/error.hpp"
+#include "taxidyn/timehist/time_history.hpp"
+
+namespace taxidyn::timehist {
+
+namespace {
+
+// Butcher tableau (FSAL: the 7th stage is f at the step's end).
+constexpr double c2 = 1.0 / 5, c3 = 3.0 / 10, c4 = 4.0 / 5, c5 = 8.0 / 9;
+constexpr double a21 = 1.0 / 5;
+constexpr double a31 = 3.0 / 40, a32 = 9.0 / 40;
+constexpr double a41 = 44.0 / 45, a42 = -56.0 / 15, a43 = 32.0 / 9;
+constexpr double a51 = 19372.0 / 6561, a52 = -25360.0 / 2187, a53 = 64448.0 / 6561,
+                 a54 = -212.0 / 729;
+constexpr double a61 = 9017.0 / 3168, a62 = -355.0 / 33, a63 = 46732.0 / 5247, a64 = 49.0 / 176,
+                 a65 = -5103.0 / 18656;
+constexpr double a71 = 35.0 / 384, a73 = 500.0 / 1113, a74 = 125.0 / 192, a75 = -2187.0 / 6784,
+                 a76 = 11.0 / 84;
+// Error weights (5th minus 4th order).
+constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200,
+                 e6 = 22.0 / 525, e7 = -1.0 / 40;
+// Dense output (contd5).
+constexpr double d1 = -12715105075.0 / 11282082432, d3 = 87487479700.0 / 32700410799,
+                 d4 = -10690763975.0 / 1880347072, d5 = 701980252875.0 / 199316789632,
+                 d6 = -1453857185.0 / 822651844, d7 = 69997945.0 / 29380423;
+
+}  // namespace
+
+double TimeHistory::nextBreakTime(double t) const {
+  double tb = runway::kNoBreak;
+  for (int g = 0; g < gears(); ++g) {
+    const double xb = runway_->nextBreak(gearPosition(g, t));
+    if (xb < runway::kNoBreak) tb = std::min(tb, (xb - x0_[g]) / speed_);
+  }
+  return tb;
+}
+
+void TimeHistory::dopriStep(TimeHistoryState& st) {
+  const double t = st.t0 + st.h;
+  st.x0 = st.x;  // the new step starts where the last ended
+  // End on the next breakpoint (so no step straddles a kink); pieces from the interior.
+  const double tb = nextBreakTime(t + 1e-9 * dt_);
+  double h = std::min(st.h_next, ip_.max_step);
+  bool on_break = false;
+  if (t + h >= tb - 1e-9 * dt_) {
+    h = tb - t;
+    on_break = true;
+  }
+  Eigen::MatrixXd& k = st.k;
+  if (st.fsal) k.col(0) = k.col(6);  // first same as last
+  for (;;) {
+    for (int g = 0; g < gears(); ++g) piece_[g] = gearPosition(g, t + 0.5 * h);
+    auto f = [&](double tt, const Eigen::VectorXd& x, int col) {
+      Eigen::VectorXd& out = work_.k2;  // scratch
+      rhs(tt, x, piece_.data(), out, nullptr);
+      k.col(col) = out;
+    };
+    if (!st.fsal) f(t, st.x0, 0);
+    const Eigen::VectorXd& x0 = st.x0;
+    // A trial step may leave the model's range (a strut through its air volume):
+    // that rejects the step; only a state reached by an accepted step is a fault.
+    try {
+    xs_.noalias() = x0 + h * (a21 * k.col(0));
+    f(t + c2 * h, xs_, 1);
+    xs_.noalias() = x0 + h * (a31 * k.col(0) + a32 * k.col(1));
+    f(t + c3 * h, xs_, 2);
+    xs_.noalias() = x0 + h * (a41 * k.col(0) + a42 * k.col(1) + a43 * k.col(2));
+    f(t + c4 * h, xs_, 3);
+    xs_.noalias() = x0 + h * (a51 * k.col(0) + a52 * k.col(1) + a53 * k.col(2) + a54 * k.col(3));
+    f(t + c5 * h, xs_, 4);
+    xs_.noalias() = x0 + h * (a61 * k.col(0) + a62 * k.col(1) + a63 * k.col(2) + a64 * k.col(3) +
+                              a65 * k.col(4));
+    f(t + h, xs_, 5);
+    xe_.noalias() = x0 + h * (a71 * k.col(0) + a73 * k.col(2) + a74 * k.col(3) + a75 * k.col(4) +
+                              a76 * k.col(5));
+    f(t + h, xe_, 6);
+    } catch (const NumericalError&) {
+      if (h < 1e-6 * dt_) throw;
+      ++rejected_;
+      h *= 0.2;
+      on_break = false;
+      st.fsal = true;
+      continue;
+    }
+    err_.noalias() = h * (e1 * k.col(0) + e3 * k.col(2) + e4 * k.col(3) + e5 * k.col(4) +
+                          e6 * k.col(5) + e7 * k.col(6));
+    // Mixed error norm: relative to the state, with a small absolute floor.
+    const double rtol = ip_.tolerance, atol = 1e-3 * ip_.tolerance;
+    double sum = 0.0;
+    for (int i = 0; i < err_.size(); ++i) {
+      const double sc = atol + rtol * std::max(std::abs(x0(i)), std::abs(xe_(i)));
+      sum += (err_(i) / sc) * (err_(i) / sc);
+    }
+    const double e = std::sqrt(sum / static_cast<double>(err_.size()));
+    if (!std::isfinite(e)) {
+      throw NumericalError(t, "", "the adaptive step produced a non-finite state");
+    }
+    // Step-size control (safety 0.9, growth limited to [0.2, 5]).
+    const double fac = e > 0.0 ? std::clamp(0.9 * std::pow(e, -0.2), 0.2, 5.0) : 5.0;
+    if (e <= 1.0) {
+      st.t0 = t;
+      st.h = h;
+      st.x = xe_;
+      st.h_next = std::min(h * fac, ip_.max_step);
+      if (on_break) st.h_next = dt_;  // the dynamics change at a kink: start small again
+      st.fsal = !on_break;  // after a kink the next step's first stage uses the new piece
+      ++accepted_;
+      return;
+    }
+    ++rejected_;
+    h *= std::max(fac, 0.2);
+    on_break = false;
+    st.fsal = true;  // k.col(0) is still f(t, x0) on this step's pieces
+    if (h < 1e-12 * dt_) throw NumericalError(t, "", "the adaptive step size fell below 1e-12·dt");
+  }
+}
+
+void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& modal,
+                               stream::Chunk& gear) {
+  for (int i = 0; i < rows; ++i, ++st.step) {
+    const double tn = static_cast<double>(st.step) * dt_;
+    // Step until the sample lies in [t0, t0 + h): at a kink the step that starts there.
+    while (!(tn < st.t0 + st.h)) dopriStep(st);
+    // Dense output at θ = (t_n − t0)/h, then the derivative on the step's pieces.
+    const double th = (tn - st.t0) / st.h, h = st.h;
+    const Eigen::MatrixXd& k = st.k;
+    for (int j = 0; j < xs_.size(); ++j) {
+      const double r1 = st.x0(j), r2 = st.x(j) - st.x0(j);
+      const double r3 = h * k(j, 0) - r2;
+      const double r4 = r2 - h * k(j, 6) - r3;
+      const double r5 = h * (d1 * k(j, 0) + d3 * k(j, 2) + d4 * k(j, 3) + d5 * k(j, 4) +
+                             d6 * k(j, 5) + d7 * k(j, 6));
+      xs_(j) = r1 + th * (r2 + (1.0 - th) * (r3 + th * (r4 + (1.0 - th) * r5)));
+    }
+    for (int g = 0; g < gears(); ++g) piece_[g] = gearPosition(g, st.t0 + 0.5 * st.h);
+    rhs(tn, xs_, piece_.data(), work_.k1, eval_.data());
+    record(i, xs_, modal, gear);
+  }
+}
+
+}  // namespace taxidyn::timehist
