@@ -28,3 +28,10 @@ taxidyn_test(cli taxidyn_run)
 if(TARGET test_cli)
   add_dependencies(test_cli taxidyn)
 endif()
+
+# The verification study's reduced set (tools/study --quick): asserts the source study's
+# claims that must keep holding; writes its report to the build tree, never to docs/.
+add_test(NAME study_quick
+  COMMAND ${PROJECT_SOURCE_DIR}/tools/study --quick --taxidyn $<TARGET_FILE:taxidyn>
+          --out ${CMAKE_BINARY_DIR}/study-quick)
+set_tests_properties(study_quick PROPERTIES TIMEOUT 900)
