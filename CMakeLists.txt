@@ -15,6 +15,8 @@ include(CheckIPOSupported)
 check_ipo_supported(RESULT _ipo OUTPUT _ipo_msg LANGUAGES CXX)
 if(_ipo)
   set(CMAKE_INTERPROCEDURAL_OPTIMIZATION_RELEASE ON)
+  # GCC 12 reports false string-overflow warnings from libstdc++ at LTO link time.
+  add_link_options($<$<CONFIG:Release>:-Wno-stringop-overflow> $<$<CONFIG:Release>:-Wno-restrict>)
 endif()
 
 option(TAXIDYN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
