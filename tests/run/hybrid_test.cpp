@@ -63,6 +63,9 @@ class NullSink : public stream::Sink {
   void begin(const std::vector<std::string>&) override {}
   void write(const stream::Chunk& c, int) override { last = c.data(0, 0); }
   void finish() override {}
+  void abandon() noexcept override {}
+  stream::SinkPosition flushedPosition() override { return {}; }
+  void resume(const std::vector<std::string>&, const stream::SinkPosition&) override {}
   double last = 0;
 };
 

@@ -30,6 +30,9 @@ class MemorySink : public stream::Sink {
     }
   }
   void finish() override {}
+  void abandon() noexcept override {}
+  stream::SinkPosition flushedPosition() override { return {static_cast<long>(rows.size()), 0}; }
+  void resume(const std::vector<std::string>& names, const stream::SinkPosition&) override { names_ = names; }
   int column(const std::string& name) const {
     for (size_t c = 0; c < names_.size(); ++c) {
       if (names_[c] == name) return static_cast<int>(c) + 1;
