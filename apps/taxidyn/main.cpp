@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -13,6 +14,7 @@
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
 #include "taxidyn/config/config.hpp"
+#include "taxidyn/run/driver.hpp"
 #include "taxidyn/run/simulation.hpp"
 #include "taxidyn/stream/sink.hpp"
 #include "taxidyn/stream/summary.hpp"
@@ -27,7 +29,27 @@ struct Options {
   std::string summary;
   std::vector<std::string> sets;
   bool quiet = false;
+  std::string checkpoint;         // --checkpoint FILE
+  double checkpoint_every = 60;   // --checkpoint-every SECONDS (wall clock)
+  std::string resume;             // --resume FILE
 };
+
+// Set by SIGINT/SIGTERM: the run stops at the next window boundary.
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void onStopSignal(int sig) { g_stop = sig; }
+
+std::string jsonEscape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (c == '\n') {
+      out += "\\n";
+      continue;
+    }
+    out += c;
+  }
+  return out;
+}
 
 // Percent of simulated time and ETA on stderr, only when it is a terminal.
 class ProgressBar {
@@ -72,11 +94,22 @@ void writeTextFile(const std::string& path, const std::string& text) {
   }
 }
 
+// How a run ended, for the summary: complete, or why and where it stopped.
+struct Ending {
+  bool complete = true;
+  std::string reason;      // "interrupted by signal N", the fault's message
+  double valid_until = 0;  // time of the last sample in the outputs [time]
+};
+
 std::string factsJson(const config::RunConfig& cfg, const run::Simulation& sim,
-                      const run::RunStats& st) {
+                      const run::RunStats& st, const Ending& end) {
   std::string f;
   auto num = [&](const char* k, double v) { f += std::string("  \"") + k + "\": " + shortest(v) + ",\n"; };
-  f += "  \"complete\": true,\n";
+  f += std::string("  \"complete\": ") + (end.complete ? "true" : "false") + ",\n";
+  if (!end.complete) {
+    f += "  \"stopped\": \"" + jsonEscape(end.reason) + "\",\n";
+    if (end.valid_until >= 0) num("valid_until", end.valid_until);  // absent: no row written
+  }
   f += "  \"config\": \"" + cfg.file + "\",\n";
   f += std::string("  \"method\": \"") + config::methodName(cfg.analysis.method) + "\",\n";
   num("th_modes", cfg.analysis.th_modes);
@@ -98,6 +131,7 @@ std::string factsJson(const config::RunConfig& cfg, const run::Simulation& sim,
 }
 
 int cmdRun(const Options& o) {
+  const auto t_start = std::chrono::steady_clock::now();
   const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
   const run::Model model = run::buildModel(cfg);
   run::Simulation sim(model);
@@ -111,16 +145,75 @@ int cmdRun(const Options& o) {
                  cfg.analysis.th_modes, shortest(cfg.analysis.dt), sim.totalSteps(),
                  sim.channelNames().size());
   }
+  run::DriveOptions opt;
+  opt.checkpoint = o.checkpoint;
+  opt.checkpoint_every = o.checkpoint_every;
+  opt.config_hash = run::configHash(o.config, o.sets);
+  opt.stop = &g_stop;
+
   stream::CsvSink csv(o.output);
+  const std::vector<stream::Sink*> sinks{&csv};
   stream::Summary summary(sim.channelNames(), sim.staticValues());
-  run::RunStats st;
-  {
-    ProgressBar bar(!o.quiet);
-    st = sim.run({&csv}, &summary, [&](double t, double d) { bar(t, d); });
+  run::SimulationState st;
+  if (!o.resume.empty()) {
+    // Continue a checkpointed run: its state, its summary, its outputs cut to match.
+    const run::Checkpoint cp = run::readCheckpoint(o.resume, opt.config_hash);
+    sim.checkState(cp.state, o.resume);
+    if (cp.sinks.size() != sinks.size() || cp.stats.size() != sim.channelNames().size()) {
+      throw ConfigError(o.resume, "", "checkpoint of a run with other outputs; expected the same outputs");
+    }
+    st = cp.state;
+    summary.restore(cp.stats, cp.samples);
+    sim.resumeCounters(cp.sinks.front().rows);
+    for (size_t i = 0; i < sinks.size(); ++i) sinks[i]->resume(sim.channelNames(), cp.sinks[i]);
+    spdlog::info("resuming {} at t = {}", o.resume, shortest(static_cast<double>(st.th.step) * cfg.analysis.dt));
+  } else {
+    st = sim.initialState();
+    for (stream::Sink* s : sinks) s->begin(sim.channelNames());
   }
-  if (!o.summary.empty()) writeTextFile(o.summary, summary.json(factsJson(cfg, sim, st)));
-  spdlog::info("done: {} steps in {:.3f} s, peak RSS {:.1f} MB", st.steps, st.wall_seconds,
-               st.peak_rss_bytes / 1048576.0);
+  std::signal(SIGINT, onStopSignal);
+  std::signal(SIGTERM, onStopSignal);
+
+  Ending end;
+  // The time of the last row the outputs hold (every complete window).
+  auto lastWritten = [&]() {
+    long rows = 0;
+    try {
+      rows = sinks.front()->flushedPosition().rows;
+    } catch (const IoError&) {
+    }
+    return static_cast<double>(rows - 1) * cfg.analysis.output_dt;
+  };
+  auto finishSummary = [&]() {
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    const run::RunStats rs = sim.stats(wall);
+    if (!o.summary.empty()) writeTextFile(o.summary, summary.json(factsJson(cfg, sim, rs, end)));
+    return rs;
+  };
+  run::Outcome outcome;
+  try {
+    ProgressBar bar(!o.quiet);
+    opt.progress = [&](double t, double d) { bar(t, d); };
+    outcome = run::drive(sim, st, sinks, summary, opt);
+  } catch (const NumericalError& e) {
+    // Keep every complete window, say where it stops, and report the fault.
+    end = {false, e.what(), lastWritten()};
+    for (stream::Sink* s : sinks) s->abandon();
+    finishSummary();
+    throw;
+  }
+  if (outcome == run::Outcome::Stopped) {
+    end = {false, "interrupted by signal " + std::to_string(g_stop), lastWritten()};
+    for (stream::Sink* s : sinks) s->abandon();
+    finishSummary();
+    spdlog::warn("interrupted at t = {}{}", shortest(end.valid_until),
+                 o.checkpoint.empty() ? "" : "; checkpoint " + o.checkpoint);
+    return g_stop == SIGINT ? 130 : 143;
+  }
+  if (!o.checkpoint.empty()) std::remove(o.checkpoint.c_str());  // the run is complete
+  const run::RunStats rs = finishSummary();
+  spdlog::info("done: {} steps in {:.3f} s, peak RSS {:.1f} MB", rs.steps, rs.wall_seconds,
+               rs.peak_rss_bytes / 1048576.0);
   return kExitOk;
 }
 
@@ -185,6 +278,10 @@ int main(int argc, char** argv) {
   addCommon(run);
   run->add_option("-o,--output", o.output, "CSV output file, - for stdout (default -)");
   run->add_option("--summary", o.summary, "JSON summary file: peaks with times, static values, run facts");
+  run->add_option("--checkpoint", o.checkpoint, "write the engine state to FILE at window boundaries (atomically)");
+  run->add_option("--checkpoint-every", o.checkpoint_every, "seconds of wall clock between checkpoints (default 60; 0: every window)")
+      ->check(CLI::NonNegativeNumber);
+  run->add_option("--resume", o.resume, "continue the run of this config from a checkpoint FILE");
   CLI::App* modes = app.add_subcommand("modes", "list the modes: index, kind, frequency [Hz], generalized mass");
   addCommon(modes);
   CLI::App* stat = app.add_subcommand("static", "static equilibrium: gear loads, strokes, tire deflections, channel values");

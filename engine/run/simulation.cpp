@@ -166,6 +166,17 @@ Simulation::Simulation(const Model& model)
   static_.assign(out.data.data(), out.data.data() + out.columns());
 }
 
+void Simulation::checkState(const SimulationState& st, const std::string& file) const {
+  const SimulationState ref = initialState();
+  const bool ok = st.th.x.size() == ref.th.x.size() && st.th.x0.size() == ref.th.x0.size() &&
+                  st.th.k.rows() == ref.th.k.rows() && st.th.k.cols() == ref.th.k.cols() &&
+                  st.synth.x.rows() == ref.synth.x.rows() && st.synth.x.cols() == ref.synth.x.cols() &&
+                  st.synth.f.size() == ref.synth.f.size() && st.synth.tail.rows() == ref.synth.tail.rows() &&
+                  st.synth.tail.cols() == ref.synth.tail.cols() && st.th.step >= 0 &&
+                  st.th.step <= n_samples_ && (st.th.step % out_.capacity() == 0 || finished(st));
+  if (!ok) throw ConfigError(file, "", "checkpoint state does not fit this model; expected one written by this config");
+}
+
 SimulationState Simulation::initialState() const {
   return {th_.initialState(), synth_ ? synth_->initialState() : synth::SynthState{}};
 }
@@ -263,6 +274,17 @@ void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& 
   for (int i = 0; i < out_.rows; ++i) output_rows_ += (out_.first_step + i) % stride == 0;
 }
 
+RunStats Simulation::stats(double wall_seconds) const {
+  RunStats stats;
+  stats.steps = n_samples_ - 1;
+  stats.output_rows = output_rows_;
+  stats.rhs_evaluations = th_.rhsEvaluations();
+  stats.split_steps = th_.splitSteps();
+  stats.wall_seconds = wall_seconds;
+  stats.peak_rss_bytes = stream::peakRssBytes();
+  return stats;
+}
+
 RunStats Simulation::run(const std::vector<stream::Sink*>& sinks, stream::Summary* summary,
                          const Progress& progress) {
   const auto t_start = std::chrono::steady_clock::now();
@@ -274,15 +296,7 @@ RunStats Simulation::run(const std::vector<stream::Sink*>& sinks, stream::Summar
     if (progress) progress(out_.time(out_.rows - 1), m_.cfg.motion.duration);
   }
   for (stream::Sink* s : sinks) s->finish();
-  RunStats stats;
-  stats.steps = n_samples_ - 1;
-  stats.output_rows = output_rows_;
-  stats.rhs_evaluations = th_.rhsEvaluations();
-  stats.split_steps = th_.splitSteps();
-  stats.wall_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  stats.peak_rss_bytes = stream::peakRssBytes();
-  return stats;
+  return stats(std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count());
 }
 
 }  // namespace taxidyn::run

@@ -55,10 +55,18 @@ class Simulation {
   // Channel values in the static equilibrium.
   const std::vector<double>& staticValues() const { return static_; }
   long totalSteps() const { return n_samples_ - 1; }
+  double dt() const { return m_.cfg.analysis.dt; }
+  double duration() const { return m_.cfg.motion.duration; }
+  // Throws ConfigError if `st` does not fit this simulation (a checkpoint of another model).
+  void checkState(const SimulationState& st, const std::string& file) const;
   // The synthesis backend in use (hybrid only).
   synth::Backend synthBackend() const { return backend_; }
 
   SimulationState initialState() const;
+  // Counters so far (steps and rows of this process's windows), with the given wall time.
+  RunStats stats(double wall_seconds) const;
+  // A resumed run: the rows its outputs already held.
+  void resumeCounters(long output_rows) { output_rows_ = output_rows; }
   bool finished(const SimulationState& st) const { return st.th.step >= n_samples_; }
   // One window through every stage: the summary gets every sample, sinks the output rows.
   void advance(SimulationState& st, const std::vector<stream::Sink*>& sinks,

@@ -21,6 +21,15 @@ class Summary {
   void update(const Chunk& chunk);
   const std::vector<ChannelStats>& channels() const { return ch_; }
   long samples() const { return samples_; }
+  // Continues from a checkpoint's extremes (same channels, in order).
+  void restore(const std::vector<ChannelStats>& channels, long samples) {
+    for (size_t c = 0; c < ch_.size() && c < channels.size(); ++c) {
+      const std::string name = ch_[c].name;
+      ch_[c] = channels[c];
+      ch_[c].name = name;
+    }
+    samples_ = samples;
+  }
   // JSON object of the channels plus `facts` (already JSON members, "k": v, ...).
   std::string json(const std::string& facts) const;
 

@@ -1,0 +1,204 @@
+#include "taxidyn/run/checkpoint.hpp"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "taxidyn/common/error.hpp"
+
+namespace taxidyn::run {
+
+namespace {
+
+constexpr char kMagic[8] = {'T', 'X', 'D', 'Y', 'C', 'K', 'P', 'T'};
+
+std::uint64_t fnv1a(const void* data, size_t n, std::uint64_t h = 1469598103934665603ULL) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ULL;
+  return h;
+}
+
+// Raw little-endian-host serialization of plain values, vectors and matrices.
+class Writer {
+ public:
+  template <class T>
+  void put(const T& v) {
+    buf_.append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  void matrix(const Eigen::Ref<const Eigen::MatrixXd>& m) {
+    put<std::int64_t>(m.rows());
+    put<std::int64_t>(m.cols());
+    for (Eigen::Index j = 0; j < m.cols(); ++j)
+      for (Eigen::Index i = 0; i < m.rows(); ++i) put(m(i, j));
+  }
+  const std::string& bytes() const { return buf_; }
+
+ private:
+  std::string buf_;
+};
+
+class Reader {
+ public:
+  Reader(const std::string& b, const std::string& path) : b_(b), path_(path) {}
+  template <class T>
+  T get() {
+    T v;
+    if (at_ + sizeof v > b_.size()) damaged();
+    std::memcpy(&v, b_.data() + at_, sizeof v);
+    at_ += sizeof v;
+    return v;
+  }
+  Eigen::MatrixXd matrix() {
+    const auto r = get<std::int64_t>(), c = get<std::int64_t>();
+    if (r < 0 || c < 0 || r * c > static_cast<std::int64_t>(b_.size())) damaged();
+    Eigen::MatrixXd m(r, c);
+    for (Eigen::Index j = 0; j < c; ++j)
+      for (Eigen::Index i = 0; i < r; ++i) m(i, j) = get<double>();
+    return m;
+  }
+  bool atEnd() const { return at_ == b_.size(); }
+  [[noreturn]] void damaged() const {
+    throw ConfigError(path_, "", "damaged checkpoint (truncated or corrupt); expected a complete taxidyn checkpoint");
+  }
+
+ private:
+  const std::string& b_;
+  const std::string& path_;
+  size_t at_ = 0;
+};
+
+}  // namespace
+
+std::uint64_t configHash(const std::string& config_path, const std::vector<std::string>& overrides) {
+  std::ifstream f(config_path, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  const std::string text = s.str();
+  std::uint64_t h = fnv1a(text.data(), text.size());
+  for (const std::string& o : overrides) {
+    h = fnv1a("\0", 1, h);
+    h = fnv1a(o.data(), o.size(), h);
+  }
+  return h;
+}
+
+void writeCheckpoint(const std::string& path, const Checkpoint& cp) {
+  Writer w;
+  const timehist::TimeHistoryState& th = cp.state.th;
+  w.put<std::int64_t>(th.step);
+  w.matrix(th.x);
+  w.put(th.t0);
+  w.put(th.h);
+  w.put(th.h_next);
+  w.put<std::uint8_t>(th.fsal);
+  w.matrix(th.x0);
+  w.matrix(th.k);
+  const synth::SynthState& sy = cp.state.synth;
+  w.put<std::int64_t>(sy.step);
+  w.matrix(sy.x);
+  w.matrix(sy.f);
+  w.matrix(sy.tail);
+  w.put<std::int64_t>(static_cast<std::int64_t>(cp.stats.size()));
+  for (const stream::ChannelStats& c : cp.stats) {
+    w.put(c.static_value);
+    w.put(c.min);
+    w.put(c.max);
+    w.put(c.t_min);
+    w.put(c.t_max);
+  }
+  w.put<std::int64_t>(cp.samples);
+  w.put<std::int64_t>(static_cast<std::int64_t>(cp.sinks.size()));
+  for (const stream::SinkPosition& p : cp.sinks) {
+    w.put<std::int64_t>(p.rows);
+    w.put<std::int64_t>(p.bytes);
+  }
+  // Header: magic, version, config hash, payload size and hash.
+  Writer head;
+  for (char c : kMagic) head.put(c);
+  head.put(kCheckpointVersion);
+  head.put(cp.config_hash);
+  head.put<std::uint64_t>(w.bytes().size());
+  head.put(fnv1a(w.bytes().data(), w.bytes().size()));
+
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    f.write(head.bytes().data(), static_cast<std::streamsize>(head.bytes().size()));
+    f.write(w.bytes().data(), static_cast<std::streamsize>(w.bytes().size()));
+    f.close();
+    if (!f) {
+      std::remove(tmp.c_str());
+      throw IoError(path + ": cannot write the checkpoint");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw IoError(path + ": cannot rename the checkpoint into place: " + std::strerror(errno));
+  }
+}
+
+Checkpoint readCheckpoint(const std::string& path, std::uint64_t expected_hash) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw ConfigError(path, "", "cannot read the checkpoint: " + std::string(std::strerror(errno)));
+  std::stringstream s;
+  s << f.rdbuf();
+  const std::string all = s.str();
+  Reader head(all, path);
+  for (char c : kMagic) {
+    if (head.get<char>() != c) throw ConfigError(path, "", "not a taxidyn checkpoint");
+  }
+  const auto version = head.get<std::uint32_t>();
+  if (version != kCheckpointVersion) {
+    throw ConfigError(path, "", "checkpoint format version " + std::to_string(version) +
+                                    "; expected version " + std::to_string(kCheckpointVersion));
+  }
+  Checkpoint cp;
+  cp.config_hash = head.get<std::uint64_t>();
+  if (cp.config_hash != expected_hash) {
+    throw ConfigError(path, "", "checkpoint of another config (or other --set overrides); "
+                                "expected one written by this config");
+  }
+  const auto size = head.get<std::uint64_t>();
+  const auto hash = head.get<std::uint64_t>();
+  const size_t header = sizeof kMagic + sizeof(std::uint32_t) + 3 * sizeof(std::uint64_t);
+  if (all.size() != header + size) head.damaged();
+  const std::string payload = all.substr(header);
+  if (fnv1a(payload.data(), payload.size()) != hash) head.damaged();
+
+  Reader r(payload, path);
+  timehist::TimeHistoryState& th = cp.state.th;
+  th.step = r.get<std::int64_t>();
+  th.x = r.matrix();
+  th.t0 = r.get<double>();
+  th.h = r.get<double>();
+  th.h_next = r.get<double>();
+  th.fsal = r.get<std::uint8_t>() != 0;
+  th.x0 = r.matrix();
+  th.k = r.matrix();
+  synth::SynthState& sy = cp.state.synth;
+  sy.step = r.get<std::int64_t>();
+  sy.x = r.matrix();
+  sy.f = r.matrix();
+  sy.tail = r.matrix();
+  cp.stats.resize(static_cast<size_t>(r.get<std::int64_t>()));
+  for (stream::ChannelStats& c : cp.stats) {
+    c.static_value = r.get<double>();
+    c.min = r.get<double>();
+    c.max = r.get<double>();
+    c.t_min = r.get<double>();
+    c.t_max = r.get<double>();
+  }
+  cp.samples = r.get<std::int64_t>();
+  cp.sinks.resize(static_cast<size_t>(r.get<std::int64_t>()));
+  for (stream::SinkPosition& p : cp.sinks) {
+    p.rows = r.get<std::int64_t>();
+    p.bytes = r.get<std::int64_t>();
+  }
+  if (!r.atEnd()) r.damaged();
+  return cp;
+}
+
+}  // namespace taxidyn::run

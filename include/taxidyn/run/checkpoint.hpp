@@ -1,0 +1,34 @@
+#pragma once
+// Checkpoints: the whole engine state at a window boundary, written atomically, with
+// a format version and a hash of the config, so a run killed at any moment resumes to
+// output byte-identical to an uninterrupted run.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "taxidyn/run/simulation.hpp"
+#include "taxidyn/stream/sink.hpp"
+#include "taxidyn/stream/summary.hpp"
+
+namespace taxidyn::run {
+
+inline constexpr std::uint32_t kCheckpointVersion = 1;
+
+struct Checkpoint {
+  std::uint64_t config_hash = 0;             // of the config text and its overrides
+  SimulationState state;                     // every stage's state
+  std::vector<stream::ChannelStats> stats;   // the summary so far
+  long samples = 0;                          // samples the summary has seen
+  std::vector<stream::SinkPosition> sinks;   // how far each sink had written
+};
+
+// FNV-1a 64 of the config file's bytes and the overrides (what decides the numbers).
+std::uint64_t configHash(const std::string& config_path, const std::vector<std::string>& overrides);
+
+// Writes `cp` to `path` under a temporary name and renames it into place.
+void writeCheckpoint(const std::string& path, const Checkpoint& cp);
+// Reads a checkpoint; throws ConfigError (file = path) if it is not one, is of
+// another version, is damaged, or belongs to another config (hash differs).
+Checkpoint readCheckpoint(const std::string& path, std::uint64_t expected_hash);
+
+}  // namespace taxidyn::run

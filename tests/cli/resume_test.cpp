@@ -1,0 +1,177 @@
+// Runs that survive: numerical faults, signals, checkpoints, resume after SIGKILL.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string reference() { return std::string(TAXIDYN_SOURCE_DIR) + "/configs/reference-beam-am2.toml"; }
+
+fs::path scratch() {
+  const fs::path d = fs::path(::testing::TempDir()) /
+                     ("taxidyn_resume_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// Starts taxidyn with `args` (stdout and stderr to files in `dir`); returns its pid.
+pid_t start(const std::vector<std::string>& args, const fs::path& dir) {
+  std::vector<std::string> all{TAXIDYN_BINARY};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, (dir / "stdout").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 2, (dir / "stderr").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = -1;
+  EXPECT_EQ(posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&fa);
+  return pid;
+}
+
+// Waits for pid; returns its exit status, or 128 + signal.
+int wait(pid_t pid) {
+  int st = 0;
+  waitpid(pid, &st, 0);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+int run(const std::vector<std::string>& args, const fs::path& dir) { return wait(start(args, dir)); }
+
+std::vector<std::string> longRun(const fs::path& out, const std::vector<std::string>& more = {}) {
+  std::vector<std::string> a{"run", reference(), "-q", "--set", "motion.duration=60", "-o", out.string()};
+  a.insert(a.end(), more.begin(), more.end());
+  return a;
+}
+
+}  // namespace
+
+TEST(Survive, NumericalFaultKeepsTheCompleteWindowsAndMarksTheRunIncomplete) {
+  const fs::path d = scratch();
+  const fs::path out = d / "u.csv";
+  // RK4 beyond its stability limit (26 modes at dt = 0.004): the nose strut runs through its air.
+  const int rc = run({"run", reference(), "-q", "--set", "analysis.integrator=rk4", "--set", "analysis.method=time-history",
+                      "--set", "analysis.th_modes=26", "--set", "analysis.dt=0.004", "--set", "analysis.output_dt=0.004",
+                      "--set", "analysis.window=64", "-o", out.string(), "--summary", (d / "u.json").string()},
+                     d);
+  EXPECT_EQ(rc, 3);
+  EXPECT_FALSE(fs::exists(out)) << "nothing claims success";
+  const std::string partial = slurp(d / "u.csv.partial");
+  std::istringstream rows(partial);
+  std::string line;
+  std::getline(rows, line);
+  long n = 0;
+  double t_last = -1;
+  while (std::getline(rows, line)) {
+    ++n;
+    t_last = std::stod(line.substr(0, line.find(',')));
+    EXPECT_EQ(line.find("nan"), std::string::npos);
+  }
+  EXPECT_GT(n, 0);
+  EXPECT_EQ(n % 64, 0) << "whole windows only";
+  const std::string summary = slurp(d / "u.json");
+  EXPECT_NE(summary.find("\"complete\": false"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("numerical fault at t = "), std::string::npos) << summary;
+  std::ostringstream vu;
+  vu << "\"valid_until\": " << t_last;
+  EXPECT_NE(summary.find(vu.str()), std::string::npos) << summary;
+  const std::string err = slurp(d / "stderr");
+  EXPECT_NE(err.find("gear 'nose'"), std::string::npos) << err;
+}
+
+TEST(Survive, SignalsStopAtAWindowBoundaryWithACheckpointAndResumeIdentically) {
+  const fs::path d = scratch();
+  ASSERT_EQ(run(longRun(d / "ref.csv", {"--set", "motion.duration=600"}), d), 0);
+  for (int sig : {SIGINT, SIGTERM}) {
+    const fs::path out = d / ("s" + std::to_string(sig) + ".csv"), ck = d / "ck";
+    const pid_t pid = start(longRun(out, {"--set", "motion.duration=600", "--checkpoint", ck.string(),
+                                          "--summary", (d / "s.json").string()}),
+                            d);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    kill(pid, sig);
+    EXPECT_EQ(wait(pid), sig == SIGINT ? 130 : 143);
+    ASSERT_TRUE(fs::exists(ck)) << "a checkpoint at the stop";
+    EXPECT_TRUE(fs::exists(out.string() + ".partial"));
+    EXPECT_NE(slurp(d / "s.json").find("\"complete\": false"), std::string::npos);
+    ASSERT_EQ(run(longRun(out, {"--set", "motion.duration=600", "--resume", ck.string()}), d), 0) << slurp(d / "stderr");
+    EXPECT_TRUE(slurp(out) == slurp(d / "ref.csv")) << "signal " << sig;
+  }
+}
+
+TEST(Survive, ResumeRefusesACheckpointOfAnotherConfigOrADamagedOne) {
+  const fs::path d = scratch();
+  const fs::path ck = d / "ck";
+  const pid_t pid = start(longRun(d / "a.csv", {"--set", "motion.duration=600", "--checkpoint", ck.string()}), d);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait(pid), 143);
+  EXPECT_EQ(run(longRun(d / "a.csv", {"--set", "motion.duration=600", "--set", "motion.speed=600.0", "--resume", ck.string()}), d), 2);
+  EXPECT_NE(slurp(d / "stderr").find("another config"), std::string::npos) << slurp(d / "stderr");
+  // Cut the checkpoint short: it must be refused, not misread.
+  const std::string bytes = slurp(ck);
+  std::ofstream(d / "cut", std::ios::binary) << bytes.substr(0, bytes.size() - 9);
+  EXPECT_EQ(run(longRun(d / "a.csv", {"--set", "motion.duration=600", "--resume", (d / "cut").string()}), d), 2);
+  EXPECT_NE(slurp(d / "stderr").find("damaged"), std::string::npos) << slurp(d / "stderr");
+}
+
+TEST(Survive, KilledAtRandomMomentsAndResumedIsByteIdentical) {
+  const fs::path d = scratch();
+  ASSERT_EQ(run(longRun(d / "ref.csv"), d), 0);
+  const std::string ref = slurp(d / "ref.csv");
+  std::mt19937 rng(2026);
+  std::uniform_int_distribution<int> delay_us(0, 200000);
+  int resumed = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const fs::path out = d / "k.csv", ck = d / "ck";
+    fs::remove(out);
+    fs::remove(ck);
+    const std::vector<std::string> ckargs{"--checkpoint", ck.string(), "--checkpoint-every", "0"};
+    // Killed once at a random moment, then resumed (or started again if no checkpoint yet),
+    // killed again with some chance, until a run completes.
+    pid_t pid = start(longRun(out, ckargs), d);
+    for (int kills = 0;; ++kills) {
+      std::this_thread::sleep_for(std::chrono::microseconds(delay_us(rng)));
+      if (kills < 3) kill(pid, SIGKILL);
+      const int rc = wait(pid);
+      if (rc == 0) break;
+      ASSERT_EQ(rc, 128 + SIGKILL);
+      std::vector<std::string> args = ckargs;
+      if (fs::exists(ck)) {
+        args.insert(args.end(), {"--resume", ck.string()});
+        ++resumed;
+      }
+      pid = start(longRun(out, args), d);
+    }
+    ASSERT_TRUE(slurp(out) == ref) << "trial " << trial << ": " << slurp(d / "stderr");
+    EXPECT_FALSE(fs::exists(ck)) << "a complete run removes its checkpoint";
+  }
+  std::printf("20 trials, %d resumes from a checkpoint, every output byte-identical\n", resumed);
+  EXPECT_GT(resumed, 10);
+}
