@@ -194,7 +194,7 @@ int cmdRun(const Options& o) {
   try {
     ProgressBar bar(!o.quiet);
     opt.progress = [&](double t, double d) { bar(t, d); };
-    outcome = run::drive(sim, st, sinks, summary, opt);
+    outcome = run::drive(sim, st, sinks, &summary, opt);
   } catch (const NumericalError& e) {
     // Keep every complete window, say where it stops, and report the fault.
     end = {false, e.what(), lastWritten()};

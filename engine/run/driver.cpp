@@ -4,33 +4,34 @@
 
 namespace taxidyn::run {
 
-void checkpointNow(const Simulation& /*sim*/, const SimulationState& st,
-                   const std::vector<stream::Sink*>& sinks, const stream::Summary& summary,
-                   const DriveOptions& opt) {
+void checkpointNow(const SimulationState& st, const std::vector<stream::Sink*>& sinks,
+                   const stream::Summary* summary, const DriveOptions& opt) {
   Checkpoint cp;
   cp.config_hash = opt.config_hash;
   cp.state = st;
-  cp.stats = summary.channels();
-  cp.samples = summary.samples();
+  if (summary) {
+    cp.stats = summary->channels();
+    cp.samples = summary->samples();
+  }
   // Everything before the boundary must be on disk before the checkpoint says so.
   for (stream::Sink* s : sinks) cp.sinks.push_back(s->flushedPosition());
   writeCheckpoint(opt.checkpoint, cp);
 }
 
 Outcome drive(Simulation& sim, SimulationState& st, const std::vector<stream::Sink*>& sinks,
-              stream::Summary& summary, const DriveOptions& opt) {
+              stream::Summary* summary, const DriveOptions& opt) {
   using clock = std::chrono::steady_clock;
   auto last = clock::now();
   while (!sim.finished(st)) {
-    sim.advance(st, sinks, &summary);
+    sim.advance(st, sinks, summary);
     if (opt.progress) opt.progress(static_cast<double>(st.th.step - 1) * sim.dt(), sim.duration());
     if (opt.stop && *opt.stop) {
-      if (!opt.checkpoint.empty()) checkpointNow(sim, st, sinks, summary, opt);
+      if (!opt.checkpoint.empty()) checkpointNow(st, sinks, summary, opt);
       return Outcome::Stopped;
     }
     if (!opt.checkpoint.empty() && opt.checkpoint_every >= 0.0 &&
         std::chrono::duration<double>(clock::now() - last).count() >= opt.checkpoint_every) {
-      checkpointNow(sim, st, sinks, summary, opt);
+      checkpointNow(st, sinks, summary, opt);
       last = clock::now();
     }
   }

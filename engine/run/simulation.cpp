@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "taxidyn/common/error.hpp"
+#include "taxidyn/run/driver.hpp"
 
 namespace taxidyn::run {
 
@@ -291,11 +292,9 @@ RunStats Simulation::run(const std::vector<stream::Sink*>& sinks, stream::Summar
   for (stream::Sink* s : sinks) s->begin(names_);
   SimulationState st = initialState();
   output_rows_ = 0;
-  while (!finished(st)) {
-    advance(st, sinks, summary);
-    if (progress) progress(out_.time(out_.rows - 1), m_.cfg.motion.duration);
-  }
-  for (stream::Sink* s : sinks) s->finish();
+  DriveOptions opt;
+  opt.progress = progress;
+  drive(*this, st, sinks, summary, opt);
   return stats(std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count());
 }
 

@@ -26,11 +26,10 @@ enum class Outcome { Complete, Stopped };
 // caller to abandon; a checkpoint written first if one is configured). Numerical
 // faults propagate as NumericalError with the sinks holding every complete window.
 Outcome drive(Simulation& sim, SimulationState& st, const std::vector<stream::Sink*>& sinks,
-              stream::Summary& summary, const DriveOptions& opt);
+              stream::Summary* summary, const DriveOptions& opt);
 
 // The checkpoint of the current state (sinks flushed to their positions).
-void checkpointNow(const Simulation& sim, const SimulationState& st,
-                   const std::vector<stream::Sink*>& sinks, const stream::Summary& summary,
-                   const DriveOptions& opt);
+void checkpointNow(const SimulationState& st, const std::vector<stream::Sink*>& sinks,
+                   const stream::Summary* summary, const DriveOptions& opt);
 
 }  // namespace taxidyn::run
