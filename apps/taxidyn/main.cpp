@@ -32,6 +32,7 @@ struct Options {
   std::string checkpoint;         // --checkpoint FILE
   double checkpoint_every = 60;   // --checkpoint-every SECONDS (wall clock)
   std::string resume;             // --resume FILE
+  std::string format = "auto";    // --format csv|f64|auto
 };
 
 // Set by SIGINT/SIGTERM: the run stops at the next window boundary.
@@ -151,8 +152,9 @@ int cmdRun(const Options& o) {
   opt.config_hash = run::configHash(o.config, o.sets);
   opt.stop = &g_stop;
 
-  stream::CsvSink csv(o.output);
-  const std::vector<stream::Sink*> sinks{&csv};
+  const std::unique_ptr<stream::Sink> out = stream::makeSink(o.output, o.format);
+  if (auto* f64 = dynamic_cast<stream::F64Sink*>(out.get())) f64->setUnits(sim.channelUnits());
+  const std::vector<stream::Sink*> sinks{out.get()};
   stream::Summary summary(sim.channelNames(), sim.staticValues());
   run::SimulationState st;
   if (!o.resume.empty()) {
@@ -210,7 +212,6 @@ int cmdRun(const Options& o) {
                  o.checkpoint.empty() ? "" : "; checkpoint " + o.checkpoint);
     return g_stop == SIGINT ? 130 : 143;
   }
-  if (!o.checkpoint.empty()) std::remove(o.checkpoint.c_str());  // the run is complete
   const run::RunStats rs = finishSummary();
   spdlog::info("done: {} steps in {:.3f} s, peak RSS {:.1f} MB", rs.steps, rs.wall_seconds,
                rs.peak_rss_bytes / 1048576.0);
@@ -276,7 +277,9 @@ int main(int argc, char** argv) {
   };
   CLI::App* run = app.add_subcommand("run", "run the analysis and stream the load history as CSV");
   addCommon(run);
-  run->add_option("-o,--output", o.output, "CSV output file, - for stdout (default -)");
+  run->add_option("-o,--output", o.output, "output file, - for stdout (default -)");
+  run->add_option("--format", o.format, "csv, f64 (raw little-endian float64 rows + JSON sidecar), or auto: f64 for *.f64 (default)")
+      ->check(CLI::IsMember({"csv", "f64", "auto"}));
   run->add_option("--summary", o.summary, "JSON summary file: peaks with times, static values, run facts");
   run->add_option("--checkpoint", o.checkpoint, "write the engine state to FILE at window boundaries (atomically)");
   run->add_option("--checkpoint-every", o.checkpoint_every, "seconds of wall clock between checkpoints (default 60; 0: every window)")

@@ -1,6 +1,7 @@
 #include "taxidyn/run/driver.hpp"
 
 #include <chrono>
+#include <cstdio>
 
 namespace taxidyn::run {
 
@@ -35,6 +36,9 @@ Outcome drive(Simulation& sim, SimulationState& st, const std::vector<stream::Si
       last = clock::now();
     }
   }
+  // The checkpoint goes first: killed after this, a rerun starts afresh; killed after
+  // the outputs are complete, nothing is left to resume.
+  if (!opt.checkpoint.empty()) std::remove(opt.checkpoint.c_str());
   for (stream::Sink* s : sinks) s->finish();
   return Outcome::Complete;
 }

@@ -141,27 +141,30 @@ TEST(Survive, ResumeRefusesACheckpointOfAnotherConfigOrADamagedOne) {
   EXPECT_NE(slurp(d / "stderr").find("damaged"), std::string::npos) << slurp(d / "stderr");
 }
 
-TEST(Survive, KilledAtRandomMomentsAndResumedIsByteIdentical) {
+class SurviveKill : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(SurviveKill, KilledAtRandomMomentsAndResumedIsByteIdentical) {
+  const std::string ext = GetParam();  // the output format, by the file's extension
   const fs::path d = scratch();
-  ASSERT_EQ(run(longRun(d / "ref.csv"), d), 0);
-  const std::string ref = slurp(d / "ref.csv");
+  ASSERT_EQ(run(longRun(d / ("ref." + ext)), d), 0);
+  const std::string ref = slurp(d / ("ref." + ext));
   std::mt19937 rng(2026);
   std::uniform_int_distribution<int> delay_us(0, 200000);
   int resumed = 0;
   for (int trial = 0; trial < 20; ++trial) {
-    const fs::path out = d / "k.csv", ck = d / "ck";
+    const fs::path out = d / ("k." + ext), ck = d / "ck";
     fs::remove(out);
     fs::remove(ck);
     const std::vector<std::string> ckargs{"--checkpoint", ck.string(), "--checkpoint-every", "0"};
-    // Killed once at a random moment, then resumed (or started again if no checkpoint yet),
-    // killed again with some chance, until a run completes.
+    // Killed at a random moment, then resumed (or started again if no checkpoint yet),
+    // killed again up to three times, until a run completes.
     pid_t pid = start(longRun(out, ckargs), d);
     for (int kills = 0;; ++kills) {
       std::this_thread::sleep_for(std::chrono::microseconds(delay_us(rng)));
       if (kills < 3) kill(pid, SIGKILL);
       const int rc = wait(pid);
       if (rc == 0) break;
-      ASSERT_EQ(rc, 128 + SIGKILL);
+      ASSERT_EQ(rc, 128 + SIGKILL) << ext << " trial " << trial << ": " << slurp(d / "stderr");
       std::vector<std::string> args = ckargs;
       if (fs::exists(ck)) {
         args.insert(args.end(), {"--resume", ck.string()});
@@ -169,9 +172,11 @@ TEST(Survive, KilledAtRandomMomentsAndResumedIsByteIdentical) {
       }
       pid = start(longRun(out, args), d);
     }
-    ASSERT_TRUE(slurp(out) == ref) << "trial " << trial << ": " << slurp(d / "stderr");
+    ASSERT_TRUE(slurp(out) == ref) << ext << " trial " << trial << ": " << slurp(d / "stderr");
     EXPECT_FALSE(fs::exists(ck)) << "a complete run removes its checkpoint";
   }
-  std::printf("20 trials, %d resumes from a checkpoint, every output byte-identical\n", resumed);
+  std::printf("%s: 20 trials, %d resumes from a checkpoint, every output byte-identical\n", ext.c_str(), resumed);
   EXPECT_GT(resumed, 10);
 }
+
+INSTANTIATE_TEST_SUITE_P(Formats, SurviveKill, ::testing::Values("csv", "f64"));

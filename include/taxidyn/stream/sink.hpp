@@ -1,6 +1,10 @@
 #pragma once
 // Sinks: where channel chunks go. A virtual edge of the engine.
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -36,6 +40,43 @@ class Sink {
   virtual void resume(const std::vector<std::string>& names, const SinkPosition& pos) = 0;
 };
 
+// The file under a sink: written as "<path>.partial", renamed to <path> when complete.
+// "-" is standard output, and a path that names an existing device, pipe or socket
+// (/dev/null, /dev/stdout, a fifo) is written in place: neither can be renamed onto or
+// resumed. Every failure throws IoError naming the file and the system's reason.
+class OutputFile {
+ public:
+  static constexpr size_t kBufferBytes = 1 << 16;  // what a sink gathers per write [bytes]
+
+  explicit OutputFile(std::string path);
+  ~OutputFile();  // opened and neither published nor kept: the partial file is removed
+  OutputFile(const OutputFile&) = delete;
+  OutputFile& operator=(const OutputFile&) = delete;
+
+  bool inPlace() const { return partial_.empty(); }
+  const std::string& path() const { return path_; }
+  const std::string& partialPath() const { return partial_; }  // empty when in place
+  std::string where() const;  // the name for messages: the path or "standard output"
+  long bytes() const { return bytes_; }  // handed to the file so far [bytes]
+  bool isOpen() const { return state_ == State::Open; }
+
+  void create();              // open empty for writing
+  void reopen(long bytes);    // resume: reopen the partial file and cut it to `bytes`
+  void write(const void* data, size_t n);
+  void flush();               // the library's buffer to the system
+  void close();               // flush, sync to disk and close; the partial file stays
+  void publish();             // rename the closed partial file to <path>
+  void keep() noexcept;       // flush what can be and close, under the partial name
+
+ private:
+  enum class State { Idle, Open, Closed, Done };
+  [[noreturn]] void fail(const char* what, int err);
+  std::string path_, partial_;
+  std::FILE* f_ = nullptr;
+  long bytes_ = 0;
+  State state_ = State::Idle;
+};
+
 // CSV: header "time,<channel>...", one row per output sample, shortest round-trip
 // numbers; "-" writes to standard output (which cannot be resumed).
 class CsvSink : public Sink {
@@ -48,16 +89,54 @@ class CsvSink : public Sink {
   void abandon() noexcept override;
   SinkPosition flushedPosition() override;
   void resume(const std::vector<std::string>& names, const SinkPosition& pos) override;
-  const std::string& partialPath() const { return partial_; }
+  const std::string& partialPath() const { return file_.partialPath(); }
 
  private:
   void flush();
-  std::string where() const;
-  std::string path_, partial_;
-  std::FILE* f_ = nullptr;
+  OutputFile file_;
   std::string buf_;  // text of rows not yet written
-  SinkPosition pos_;  // rows and bytes handed to the file
-  bool done_ = false;  // finished or abandoned
+  long rows_ = 0;    // rows written [-]
 };
+
+// Raw float64, little-endian, no header: rows of [time, channels...] in <path>, so
+// numpy.fromfile(path, "<f8").reshape(-1, columns) reads it. Beside it a JSON sidecar:
+// <path>.json at finish ("complete": true), <path>.partial.json at abandon ("complete":
+// false, describing the .partial file it sits beside); both written atomically
+// (tmp + rename). It gives "format", "complete", "rows", "columns" (time included),
+// "dt" (the step of the rows: chunk dt × stride; null before any row), "channels"
+// (names, time excluded) and "units" (one per channel) when setUnits was given them.
+// To standard output or a device the rows go alone, without a sidecar.
+class F64Sink : public Sink {
+ public:
+  explicit F64Sink(std::string path);
+  ~F64Sink() override;  // unfinished and not abandoned: the partial file is removed
+  // Units of the channels, in the order of the names given to begin (time excluded).
+  // Throws std::invalid_argument at begin/resume if the count differs from the names'.
+  void setUnits(std::vector<std::string> units);
+  void begin(const std::vector<std::string>& names) override;
+  void write(const Chunk& chunk, int stride) override;
+  void finish() override;
+  void abandon() noexcept override;
+  SinkPosition flushedPosition() override;
+  void resume(const std::vector<std::string>& names, const SinkPosition& pos) override;
+  const std::string& partialPath() const { return file_.partialPath(); }
+  std::string sidecarPath() const { return file_.path() + ".json"; }
+
+ private:
+  void start(const std::vector<std::string>& names);
+  void flush();
+  std::string sidecar(bool complete) const;
+  void writeSidecar(const std::string& path, bool complete) const;
+  OutputFile file_;
+  std::vector<std::string> names_, units_;
+  std::vector<std::uint64_t> buf_;  // little-endian rows not yet written, sized at begin
+  size_t used_ = 0;                 // words of buf_ in use [-]
+  long rows_ = 0;                   // rows written [-]
+  double dt_ = NAN;                 // step between rows [time]; NaN until known
+};
+
+// The sink for `format`: "csv", "f64", or "auto" (f64 when `path` ends in ".f64", else
+// csv). Throws std::invalid_argument for any other format.
+std::unique_ptr<Sink> makeSink(const std::string& path, const std::string& format);
 
 }  // namespace taxidyn::stream

@@ -1,0 +1,129 @@
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "taxidyn/common/error.hpp"
+#include "taxidyn/stream/sink.hpp"
+
+namespace taxidyn::stream {
+
+namespace {
+bool isStdout(const std::string& path) { return path == "-"; }
+
+// An existing path that is neither a regular file nor a directory (a device, fifo, socket).
+bool isSpecial(const std::string& path) {
+  struct stat s {};
+  return ::stat(path.c_str(), &s) == 0 && !S_ISREG(s.st_mode) && !S_ISDIR(s.st_mode);
+}
+}  // namespace
+
+OutputFile::OutputFile(std::string path) : path_(std::move(path)) {
+  // Renaming onto a device would replace it (root writing -o /dev/null): write those in place.
+  if (!isStdout(path_) && !isSpecial(path_)) partial_ = path_ + ".partial";
+}
+
+OutputFile::~OutputFile() {
+  if (state_ == State::Open && f_ != stdout) std::fclose(f_);
+  // Neither published nor kept: an error stopped the run; leave nothing behind.
+  if ((state_ == State::Open || state_ == State::Closed) && !partial_.empty()) {
+    std::remove(partial_.c_str());
+  }
+}
+
+std::string OutputFile::where() const { return isStdout(path_) ? "standard output" : path_; }
+
+void OutputFile::fail(const char* what, int err) {
+  throw IoError(where() + ": " + what + ": " + std::strerror(err != 0 ? err : EIO));
+}
+
+void OutputFile::create() {
+  if (isStdout(path_)) {
+    f_ = stdout;
+  } else {
+    // A directory at <path> would only refuse the rename at the very end: say so now.
+    struct stat s {};
+    if (::stat(path_.c_str(), &s) == 0 && S_ISDIR(s.st_mode)) fail("cannot write the output", EISDIR);
+    const std::string& name = inPlace() ? path_ : partial_;
+    f_ = std::fopen(name.c_str(), "wb");
+    if (!f_) throw IoError(name + ": cannot open for writing: " + std::strerror(errno));
+  }
+  bytes_ = 0;
+  state_ = State::Open;
+}
+
+void OutputFile::reopen(long bytes) {
+  if (isStdout(path_)) throw IoError("standard output: a run writing to stdout cannot be resumed");
+  if (inPlace()) throw IoError(path_ + ": a run writing to a device or pipe cannot be resumed");
+  std::FILE* f = std::fopen(partial_.c_str(), "r+b");
+  if (!f) throw IoError(partial_ + ": cannot reopen to resume: " + std::strerror(errno));
+  // Cut what was written after the checkpoint, then append from there.
+  long size = -1;
+  if (std::fseek(f, 0, SEEK_END) == 0) size = std::ftell(f);
+  if (bytes < 0 || size < bytes) {
+    std::fclose(f);
+    throw IoError(partial_ + ": " + std::to_string(size) + " bytes, shorter than the checkpoint's " +
+                  std::to_string(bytes));
+  }
+  if (::ftruncate(::fileno(f), bytes) != 0 || std::fseek(f, bytes, SEEK_SET) != 0) {
+    const int err = errno;
+    std::fclose(f);
+    throw IoError(partial_ + ": cannot cut to the checkpoint's " + std::to_string(bytes) +
+                  " bytes: " + std::strerror(err));
+  }
+  f_ = f;
+  bytes_ = bytes;
+  state_ = State::Open;
+}
+
+void OutputFile::write(const void* data, size_t n) {
+  if (n == 0) return;
+  if (!f_) fail("write failed", EBADF);
+  errno = 0;
+  if (std::fwrite(data, 1, n, f_) != n) fail("write failed", errno);
+  bytes_ += static_cast<long>(n);
+}
+
+void OutputFile::flush() {
+  if (!f_) {
+    if (state_ == State::Idle) fail("write failed", EBADF);
+    return;  // closed: flushed already
+  }
+  errno = 0;
+  if (std::fflush(f_) != 0) fail("write failed", errno);
+}
+
+void OutputFile::close() {
+  flush();
+  if (isStdout(path_)) {
+    state_ = State::Done;
+    return;
+  }
+  std::FILE* f = f_;
+  f_ = nullptr;
+  // On disk before the rename, so a file under the final name is a complete one; write-back
+  // errors (a full disk, a quota) show here. Devices and pipes cannot sync (EINVAL).
+  int err = 0;
+  if (!inPlace() && ::fsync(::fileno(f)) != 0 && errno != EINVAL) err = errno;
+  if (std::fclose(f) != 0 && err == 0) err = errno != 0 ? errno : EIO;
+  state_ = inPlace() ? State::Done : State::Closed;
+  if (err != 0) fail("close failed", err);
+}
+
+void OutputFile::publish() {
+  if (state_ != State::Closed) return;  // in place: nothing to rename
+  if (std::rename(partial_.c_str(), path_.c_str()) != 0) fail("cannot rename the completed file", errno);
+  state_ = State::Done;
+}
+
+void OutputFile::keep() noexcept {
+  if (state_ == State::Open) {
+    std::fflush(f_);
+    if (f_ != stdout) std::fclose(f_);
+    f_ = nullptr;
+  }
+  if (state_ != State::Idle) state_ = State::Done;
+}
+
+}  // namespace taxidyn::stream
