@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "taxidyn/common/error.hpp"
+#include "taxidyn/common/format.hpp"
 #include "taxidyn/run/driver.hpp"
 
 namespace taxidyn::run {
@@ -167,6 +168,25 @@ Simulation::Simulation(const Model& model)
   static_.assign(out.data.data(), out.data.data() + out.columns());
 }
 
+void Simulation::checkBounds(const stream::Chunk& out) const {
+  // A response past the sanity bound (or not a number) stops the run before it is written.
+  const double bound = m_.cfg.analysis.response_bound;
+  for (int i = 0; i < out.rows; ++i) {
+    for (int c = 0; c < out.columns(); ++c) {
+      const double v = out.data(i, c);
+      if (std::abs(v) <= bound) continue;
+      const std::string& name = names_[c];
+      std::string gear_name;  // the gear, if the channel is one of a gear's
+      for (const auto& g : m_.cfg.gears) {
+        if (name.rfind(g.name + ".", 0) == 0) gear_name = g.name;
+      }
+      throw NumericalError(out.time(i), gear_name,
+                           "channel " + name + " = " + shortest(v) +
+                               " is beyond the sanity bound analysis.response_bound = " + shortest(bound));
+    }
+  }
+}
+
 void Simulation::checkState(const SimulationState& st, const std::string& file) const {
   const SimulationState ref = initialState();
   const bool ok = st.th.x.size() == ref.th.x.size() && st.th.x0.size() == ref.th.x0.size() &&
@@ -270,6 +290,7 @@ void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& 
   } else {
     fillChannels(loads_, modal_, gear_, out_);
   }
+  checkBounds(out_);
   if (summary) summary->update(out_);
   for (stream::Sink* s : sinks) s->write(out_, stride);
   for (int i = 0; i < out_.rows; ++i) output_rows_ += (out_.first_step + i) % stride == 0;

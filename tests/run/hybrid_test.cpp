@@ -9,6 +9,7 @@
 #include <new>
 
 #include "support/run_helpers.hpp"
+#include "taxidyn/common/error.hpp"
 
 using namespace taxidyn;
 using taxidyn::testing::MemorySink;
@@ -197,5 +198,28 @@ TEST(Hybrid, CoarserSynthesisStepIsWindowInvariantAndSecondOrder) {
     const double rate = std::log2(err[k] / err[k + 1]);
     std::printf("fd_dt halved: load error %.3e -> %.3e of range, order %.3f\n", err[k], err[k + 1], rate);
     EXPECT_GT(rate, 1.8);
+  }
+}
+
+TEST(Hybrid, ResponseBeyondTheSanityBoundStopsBeforeItIsWritten) {
+  config::RunConfig cfg = taxidyn::testing::referenceConfig(hybrid({"analysis.window=256"}));
+  cfg.analysis.response_bound = 1.25e6;  // the moment at coordinate 4 peaks near 1.3e6 (lbf·in) at 5.15 s
+  const run::Model model = run::buildModel(cfg);
+  run::Simulation sim(model);
+  MemorySink sink;
+  try {
+    sim.run({&sink}, nullptr);
+    FAIL() << "no fault";
+  } catch (const taxidyn::NumericalError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("channel M4_aft."), std::string::npos) << what;
+    EXPECT_EQ(what.find("gear '"), std::string::npos) << what;  // a cut, not a gear
+    EXPECT_NE(what.find("sanity bound"), std::string::npos) << what;
+    EXPECT_GT(e.time(), 4.0);  // where the moment peaks, not before
+  }
+  // Whole windows only (256 samples = 32 output rows), none past the bound.
+  EXPECT_EQ(sink.rows.size() % 32, 0u);
+  for (const auto& r : sink.rows) {
+    for (size_t c = 1; c < r.size(); ++c) EXPECT_LE(std::abs(r[c]), 1.25e6);
   }
 }

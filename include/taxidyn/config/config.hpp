@@ -35,6 +35,7 @@ struct AnalysisParams {
   SynthChoice synth = SynthChoice::Auto;  // synthesis backend of the hybrid
   Integrator integrator = Integrator::Dopri5;  // scheme of the time history
   double tolerance = 1e-8;  // dopri5: relative local error per step [-]
+  double response_bound = 1e12;  // sanity bound on |every output value|; beyond it the run stops (exit 3)
 };
 
 struct RunConfig {

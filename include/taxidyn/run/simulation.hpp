@@ -79,6 +79,8 @@ class Simulation {
   // Output channels of the samples in `modal` (load modes) and `gear`.
   void fillChannels(const loads::LoadRecovery& loads, const stream::Chunk& modal,
                     const stream::Chunk& gear, stream::Chunk& out) const;
+  // Throws NumericalError naming time and channel if a value is beyond the sanity bound.
+  void checkBounds(const stream::Chunk& out) const;
   // Hybrid: synthesize the load modes from the time history's strut forces.
   void synthesize(SimulationState& st, const stream::Chunk& modal, const stream::Chunk& gear);
 
