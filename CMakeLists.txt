@@ -73,3 +73,9 @@ if(TAXIDYN_BUILD_BENCH)
     add_subdirectory(bench)
   endif()
 endif()
+
+# libFuzzer targets for the config loader and the profile reader (clang; see fuzz/).
+option(TAXIDYN_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
+if(TAXIDYN_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -15,6 +15,7 @@
 
 #include "overrides.hpp"
 #include "table_reader.hpp"
+#include "toml_guard.hpp"
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
 
@@ -30,6 +31,11 @@ constexpr Quantity kLengthAtLeast0{Sign::NonNegative, "length"};
 constexpr Quantity kPosition{Sign::Any, "length"};
 constexpr Quantity kHeight{Sign::Any, "length"};
 constexpr Quantity kPositiveTime{Sign::Positive, "time"};
+
+// Largest sample count duration/dt (it must fit the integer step counters downstream).
+constexpr double kMaxSteps = 1e12;
+// Largest window: the synthesis sizes its buffers and FFTs (2·window) from it.
+constexpr int kMaxWindow = 1 << 20;
 
 constexpr const char* kNameRule =
     "a name of letters, digits and '_', not starting with a digit (it becomes a channel prefix)";
@@ -86,7 +92,7 @@ NodeRef readNode(TableReader& r, const structure::BeamParams& beam) {
 template <class Read>
 void forEachNamed(TableReader& group, std::string_view what, Read read) {
   for (const std::string& name : group.keys()) {
-    if (!isIdentifier(name)) group.fail(name, "the name '" + name + "'", kNameRule);
+    if (!isIdentifier(name)) group.fail(name, "the name '" + printable(name) + "'", kNameRule);
     TableReader item = group.table(name, what);
     read(name, item);
     item.finish();
@@ -148,18 +154,25 @@ std::vector<gear::GearParams> readGears(TableReader& root, const structure::Beam
   return gears;
 }
 
-runway::TabulatedParams readTable(TableReader& r, const fs::path& dir) {
+runway::TabulatedParams readTable(TableReader& r, const fs::path& dir, const std::string& config) {
   const std::string file = r.text("file");
   if (file.empty()) r.fail("file", "\"\"", "the path of a CSV file");
+  if (printable(file) != file) r.fail("file", r.seen("file", 0), "a path without control characters");
   // Relative paths are relative to the config, so a config and its data move together.
   const fs::path p(file);
-  runway::TabulatedParams t = runway::readProfileCsv((p.is_absolute() ? p : dir / p).string());
+  runway::TabulatedParams t;
+  try {
+    t = runway::readProfileCsv((p.is_absolute() ? p : dir / p).string());
+  } catch (const ConfigError& e) {
+    // The CSV's file and line, and which key of which config asked for it.
+    throw ConfigError(e.file(), e.key(), e.detail() + " (" + joinKey(r.path(), "file") + " in " + config + ")");
+  }
   t.scale = r.real("scale", {Sign::Any, ""}, 1.0);
   t.offset = r.real("offset", kPosition, 0.0);
   return t;
 }
 
-runway::FeatureParams readFeature(TableReader& r, const fs::path& dir) {
+runway::FeatureParams readFeature(TableReader& r, const fs::path& dir, const std::string& config) {
   enum Type { kAm2, kRamp, kStep, kCosine, kTable };
   switch (r.choice("type", {"am2", "ramp", "step", "cosine", "table"})) {
     case kAm2: {
@@ -182,16 +195,24 @@ runway::FeatureParams readFeature(TableReader& r, const fs::path& dir) {
       return runway::CosineBumpParams{r.real("start", kPosition), r.real("length", kPositiveLength),
                                       r.real("height", kHeight)};
     default:
-      return readTable(r, dir);
+      return readTable(r, dir, config);
   }
 }
 
-std::vector<runway::NamedFeature> readRunway(TableReader& root, const fs::path& dir) {
+std::vector<runway::NamedFeature> readRunway(TableReader& root, const fs::path& dir, const std::string& file) {
   std::vector<runway::NamedFeature> features;
   TableReader group = root.optionalTable("runway", "a table of runway features, [runway.<name>]");
   forEachNamed(group, "a table [runway.<name>] of a runway feature",
                [&](const std::string& name, TableReader& r) {
-                 features.push_back({name, readFeature(r, dir)});
+                 features.push_back({name, readFeature(r, dir, file)});
+                 // Build the feature now: its own checks (a bump too short to resolve at its
+                 // start, a table slope that overflows) then name this file, not none.
+                 try {
+                   runway::Profile({features.back()});
+                 } catch (const ConfigError& e) {
+                   if (!e.file().empty()) throw;
+                   throw ConfigError(file, e.key(), e.detail());
+                 }
                });
   return features;
 }
@@ -233,6 +254,11 @@ AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam
   a.dt = r.real("dt", kPositiveTime, a.dt);
   if (a.dt > motion.duration)
     r.fail("dt", r.seen("dt", a.dt), "at most motion.duration = " + shortest(motion.duration) + " [time]");
+  // The sample count duration/dt is an integer downstream: keep it representable.
+  if (motion.duration / a.dt > kMaxSteps)
+    r.fail("dt", r.seen("dt", a.dt),
+           "at least motion.duration / 1e12 = " + roundedText(motion.duration / kMaxSteps) +
+               " [time] (at most 1e12 steps)");
   a.output_dt = r.real("output_dt", kPositiveTime, a.output_dt);
   if (a.output_dt < a.dt)
     r.fail("output_dt", r.seen("output_dt", a.output_dt), "at least dt = " + shortest(a.dt) + " [time]");
@@ -245,7 +271,7 @@ AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam
   if (a.output_stride % a.fd_stride != 0)
     r.fail("output_dt", r.seen("output_dt", a.output_dt),
            "a whole multiple of fd_dt = " + shortest(a.fd_dt) + " [time]");
-  a.window = r.integer("window", 16, kNoLimit, "a window length in samples", a.window);
+  a.window = r.integer("window", 16, kMaxWindow, "a window length in samples", a.window);
   const SynthChoice synths[] = {SynthChoice::Auto, SynthChoice::Fft, SynthChoice::Recurrence};
   a.synth = synths[r.choice("synth", {synthChoiceName(synths[0]), synthChoiceName(synths[1]),
                                       synthChoiceName(synths[2])}, 0)];
@@ -253,7 +279,9 @@ AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam
   a.integrator = integrators[r.choice("integrator", {"rk4", "dopri5"},
                                       a.integrator == Integrator::Rk4 ? 0 : 1)];
   a.tolerance = r.real("tolerance", {Sign::Positive, "-"}, a.tolerance);
-  if (a.tolerance >= 1e-2) r.fail("tolerance", r.seen("tolerance", a.tolerance), "below 1e-2");
+  if (a.tolerance >= 1e-2 || a.tolerance < 1e-14)
+    r.fail("tolerance", r.seen("tolerance", a.tolerance),
+           "a relative tolerance 1e-14 <= tolerance < 1e-2 (tighter is below double precision)");
   r.finish();
   return a;
 }
@@ -333,7 +361,7 @@ RunConfig validate(const toml::table& table, const Source& source) {
   // Structure first: node ranges and mode counts depend on it.
   c.beam = readStructure(root);
   c.gears = readGears(root, c.beam);
-  c.runway = readRunway(root, fs::path(source.file).parent_path());
+  c.runway = readRunway(root, fs::path(source.file).parent_path(), source.file);
   c.motion = readMotion(root);
   c.analysis = readAnalysis(root, c.beam, c.motion);
   c.cuts = readCuts(root, c.beam);
@@ -345,12 +373,13 @@ RunConfig validate(const toml::table& table, const Source& source) {
 std::string readFile(const std::string& path) {
   // An ifstream opens a directory without complaint on POSIX: refuse it first.
   std::error_code ec;
-  if (fs::is_directory(path, ec)) throw ConfigError(path, "", "cannot read: it is a directory");
+  const std::string expected = "; expected a readable TOML config file";
+  if (fs::is_directory(path, ec)) throw ConfigError(path, "", "cannot read: it is a directory" + expected);
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path, "", std::string("cannot read: ") + std::strerror(errno));
+  if (!in) throw ConfigError(path, "", std::string("cannot read: ") + std::strerror(errno) + expected);
   std::ostringstream text;
   text << in.rdbuf();
-  if (in.bad()) throw ConfigError(path, "", std::string("cannot read: ") + std::strerror(errno));
+  if (in.bad()) throw ConfigError(path, "", std::string("cannot read: ") + std::strerror(errno) + expected);
   return text.str();
 }
 
@@ -369,13 +398,40 @@ const char* synthChoiceName(SynthChoice s) {
 
 RunConfig parseConfig(const std::string& toml_text, const std::string& name,
                       const std::vector<std::string>& overrides) {
+  const auto syntaxError = [&](const toml::parse_error& e) {
+    const auto& at = e.source().begin;
+    return ConfigError(name, "line " + std::to_string(at.line) + ", column " + std::to_string(at.column),
+                       printable(e.description()));  // toml++ quotes what it saw raw: "saw 'f\n'"
+  };
+  // Code points toml++ 3.3 cannot classify safely never reach it (see toml_guard.hpp).
+  if (const auto bad = findUnsafeCodePoint(toml_text)) {
+    // A syntax error before it is the one to report: parse the text with that code point
+    // replaced by a control character, which is an error wherever it stands, so that the
+    // parser stops there at the latest.
+    std::string stopped = toml_text.substr(0, bad->offset) + '\x01';
+    try {
+      (void)toml::parse(stopped, std::string_view(name));
+    } catch (const toml::parse_error& e) {
+      const auto& at = e.source().begin;
+      if (at.line < static_cast<unsigned>(bad->line) ||
+          (at.line == static_cast<unsigned>(bad->line) && at.column < static_cast<unsigned>(bad->column)))
+        throw syntaxError(e);
+    }
+    char cp[16];
+    std::snprintf(cp, sizeof cp, "U+%04X", static_cast<unsigned>(bad->code_point));
+    const std::string where = bad->in_string ? " after a backslash in a multi-line string"
+                                             : " outside a string or comment";
+    const std::string expected = bad->in_string
+                                     ? "an ASCII character there (or a \\uXXXX escape)"
+                                     : "ASCII keys and values (other characters go in quoted strings)";
+    throw ConfigError(name, "line " + std::to_string(bad->line) + ", column " + std::to_string(bad->column),
+                      std::string("character ") + cp + where + "; expected " + expected);
+  }
   toml::table root;
   try {
     root = toml::parse(toml_text, std::string_view(name));
   } catch (const toml::parse_error& e) {
-    const auto& at = e.source().begin;
-    throw ConfigError(name, "line " + std::to_string(at.line) + ", column " + std::to_string(at.column),
-                      std::string(e.description()));
+    throw syntaxError(e);
   }
   Source source{name, {}};
   applyOverrides(root, overrides, source);

@@ -3,6 +3,7 @@
 #include <string_view>
 
 #include "taxidyn/common/error.hpp"
+#include "toml_guard.hpp"
 
 namespace taxidyn::config {
 
@@ -31,11 +32,15 @@ std::vector<std::string> splitKey(std::string_view key) {
 
 // VALUE as TOML ("v = VALUE"); text that is not one TOML value is a bare string.
 toml::table parseValue(std::string_view text) {
-  try {
-    toml::table t = toml::parse("v = " + std::string(text), std::string_view(kSet));
-    if (t.size() == 1 && t.contains("v")) return t;
-  } catch (const toml::parse_error&) {
-    // not TOML: fall through to the bare string
+  // Text that toml++ 3.3 cannot classify safely never reaches it (toml_guard.hpp): it
+  // is taken as a bare string.
+  if (!findUnsafeCodePoint(text)) {
+    try {
+      toml::table t = toml::parse("v = " + std::string(text), std::string_view(kSet));
+      if (t.size() == 1 && t.contains("v")) return t;
+    } catch (const toml::parse_error&) {
+      // not TOML: fall through to the bare string
+    }
   }
   toml::table t;
   t.insert("v", std::string(trim(text)));
@@ -66,14 +71,16 @@ toml::table& parentTable(toml::table& root, const std::vector<std::string>& part
 }  // namespace
 
 void applyOverrides(toml::table& root, const std::vector<std::string>& overrides, Source& source) {
-  for (const std::string& s : overrides) {
+  for (const std::string& text : overrides) {
+    const std::string s = printable(text);  // as messages show it
+    const std::string_view raw = text;
     // Split at the first '=': TOML values may contain '=' themselves (strings).
-    const auto eq = s.find('=');
+    const auto eq = raw.find('=');
     const std::vector<std::string> parts =
-        eq == std::string::npos ? std::vector<std::string>{} : splitKey(std::string_view(s).substr(0, eq));
+        eq == std::string::npos ? std::vector<std::string>{} : splitKey(raw.substr(0, eq));
     if (parts.empty()) throw ConfigError(kSet, s, "expected KEY=VALUE");
 
-    toml::table value = parseValue(std::string_view(s).substr(eq + 1));
+    toml::table value = parseValue(raw.substr(eq + 1));
     const toml::node& v = *value.get("v");
     if (v.is_table()) throw ConfigError(kSet, s, "got a table; expected a scalar or array VALUE");
 

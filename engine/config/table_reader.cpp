@@ -96,7 +96,8 @@ std::string signText(Quantity q) {
 std::string rangeText(int lo, int hi, std::string_view what) {
   std::string s = what.empty() ? std::string() : std::string(what) + ", ";
   s += "an integer ";
-  s += hi == kNoLimit ? "of at least " + std::to_string(lo) + " (at most " + std::to_string(hi) + ")"
+  // Large bounds are safety limits rather than the range: lead with the lower bound.
+  s += hi >= (1 << 20) ? "of at least " + std::to_string(lo) + " (at most " + std::to_string(hi) + ")"
                       : std::to_string(lo) + ".." + std::to_string(hi);
   return s;
 }
@@ -145,6 +146,28 @@ std::string describe(const toml::node& node) {
   if (auto v = node.as_string()) return quoted(v->get());
   if (auto v = node.as_boolean()) return v->get() ? "true" : "false";
   return typeName(node);
+}
+
+std::string printable(std::string_view text) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (u < 0x20 || u == 0x7f) {
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 0xf];
+    } else {
+      out += c;
+    }
+  }
+  return out;
 }
 
 bool isIdentifier(std::string_view name) {

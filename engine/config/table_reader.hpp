@@ -39,6 +39,9 @@ inline constexpr int kNoLimit = std::numeric_limits<int>::max();
 std::string joinKey(std::string_view parent, std::string_view key);
 // How a value is shown after "got": 12, 12.0, "text", nan, a table.
 std::string describe(const toml::node& node);
+// `text` with control characters escaped (\n, \t, \xNN), so that a message quoting
+// input stays one line.
+std::string printable(std::string_view text);
 // True for [A-Za-z_][A-Za-z0-9_]*, the names that can prefix a channel.
 bool isIdentifier(std::string_view name);
 

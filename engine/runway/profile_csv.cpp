@@ -24,6 +24,10 @@ std::string_view trim(std::string_view s) {
   return s.substr(first, last - first + 1);
 }
 
+// Largest magnitude accepted, as for the config's real keys: larger values overflow
+// downstream (slopes times speed and tire damping).
+constexpr double kMaxMagnitude = 1e50;
+
 enum class Parsed { Finite, NotFinite, NotNumber };
 
 // Parses a whole (trimmed) field; nan, inf and out-of-range values are numbers but
@@ -37,6 +41,25 @@ Parsed parseNumber(std::string_view s, double& out) {
   if (res.ec == std::errc::result_out_of_range) return Parsed::NotFinite;
   if (res.ec != std::errc()) return Parsed::NotNumber;
   return std::isfinite(out) ? Parsed::Finite : Parsed::NotFinite;
+}
+
+// A field as messages show it: control characters escaped (\xNN), cut after about 40
+// bytes (at a character boundary).
+std::string shown(std::string_view field) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (std::size_t i = 0; i < field.size(); ++i) {
+    const auto u = static_cast<unsigned char>(field[i]);
+    if (i >= 40 && (u & 0xC0) != 0x80) return out + "...";
+    if (u < 0x20 || u == 0x7f) {
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 0xf];
+    } else {
+      out += field[i];
+    }
+  }
+  return out;
 }
 
 std::vector<std::string_view> splitFields(std::string_view line) {
@@ -101,9 +124,13 @@ TabulatedParams readProfileCsv(const std::string& path) {
     double v[2];
     const char* what[2] = {"distance", "elevation"};
     for (int c = 0; c < 2; ++c) {
-      const std::string text(fields[c]);
+      const std::string text = shown(fields[c]);
       switch (parseNumber(fields[c], v[c])) {
         case Parsed::Finite:
+          if (std::abs(v[c]) > kMaxMagnitude)
+            throw ConfigError(path, key,
+                              std::string(what[c]) + " '" + text +
+                                  "' is out of range; expected a number of magnitude at most 1e50");
           break;
         case Parsed::NotFinite:
           throw ConfigError(path, key,

@@ -1,0 +1,42 @@
+# libFuzzer targets (clang only), built when TAXIDYN_FUZZ is ON:
+#   cmake -S . -B build-fuzz -DTAXIDYN_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ \
+#         -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTAXIDYN_BUILD_TESTS=OFF -DTAXIDYN_BUILD_BENCH=OFF
+#   cmake --build build-fuzz --target fuzz_config fuzz_profile
+#   build-fuzz/fuzz/fuzz_config -dict=fuzz/config.dict fuzz/corpus/config   (a copy: it adds files)
+# fuzz/run.sh does the copy and runs each target for a given time.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "TAXIDYN_FUZZ needs clang and its libFuzzer runtime (Debian: clang, libclang-rt-14-dev); "
+                      "configure with -DCMAKE_CXX_COMPILER=clang++")
+endif()
+
+set(_fuzz_san -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+
+# The engine code under test, instrumented for coverage and sanitized. These are the
+# project's own stage libraries: in a fuzz build directory they get these flags too.
+foreach(_lib taxidyn_common taxidyn_structure taxidyn_gear taxidyn_runway taxidyn_loads taxidyn_config)
+  get_target_property(_type ${_lib} TYPE)
+  if(NOT _type STREQUAL "INTERFACE_LIBRARY")
+    target_compile_options(${_lib} PRIVATE -fsanitize=fuzzer-no-link ${_fuzz_san})
+    set_target_properties(${_lib} PROPERTIES INTERPROCEDURAL_OPTIMIZATION OFF)
+  endif()
+endforeach()
+
+# toml++ itself, instrumented: its implementation in an object of our own.
+add_library(fuzz_tomlpp OBJECT toml_impl.cpp)
+target_link_libraries(fuzz_tomlpp PRIVATE tomlplusplus::tomlplusplus)
+target_compile_options(fuzz_tomlpp PRIVATE -fsanitize=fuzzer-no-link ${_fuzz_san} -w)
+
+function(taxidyn_fuzzer name)
+  add_executable(${name} ${name}.cpp ${ARGN})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer ${_fuzz_san})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer ${_fuzz_san})
+  set_target_properties(${name} PROPERTIES INTERPROCEDURAL_OPTIMIZATION OFF)
+endfunction()
+
+taxidyn_fuzzer(fuzz_config $<TARGET_OBJECTS:fuzz_tomlpp>)
+target_link_libraries(fuzz_config PRIVATE taxidyn_config)
+# Relative profile paths in fuzzed configs resolve to the profile seeds.
+target_compile_definitions(fuzz_config PRIVATE FUZZ_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/corpus/profile")
+
+taxidyn_fuzzer(fuzz_profile)
+target_link_libraries(fuzz_profile PRIVATE taxidyn_runway)
