@@ -282,6 +282,7 @@ AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam
   if (a.tolerance >= 1e-2 || a.tolerance < 1e-14)
     r.fail("tolerance", r.seen("tolerance", a.tolerance),
            "a relative tolerance 1e-14 <= tolerance < 1e-2 (tighter is below double precision)");
+  a.response_bound = r.real("response_bound", {Sign::Positive, "output units"}, a.response_bound);
   r.finish();
   return a;
 }
