@@ -20,10 +20,15 @@
 
 namespace {
 
+// The scratch file: in /dev/shm (memory) when there is one, else the temp directory.
 const std::string& scratchPath() {
-  static const std::string path =
-      (std::filesystem::temp_directory_path() / ("taxidyn-fuzz-profile-" + std::to_string(::getpid()) + ".csv"))
-          .string();
+  static const std::string path = [] {
+    std::error_code ec;
+    const std::filesystem::path dir = std::filesystem::is_directory("/dev/shm", ec)
+                                          ? std::filesystem::path("/dev/shm")
+                                          : std::filesystem::temp_directory_path();
+    return (dir / ("taxidyn-fuzz-profile-" + std::to_string(::getpid()) + ".csv")).string();
+  }();
   return path;
 }
 
@@ -73,5 +78,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       }
     }
   }
+  std::remove(path.c_str());  // leave nothing behind
   return 0;
 }
