@@ -103,7 +103,7 @@ void BM_Run(benchmark::State& state, std::vector<std::string> overrides) {
   const taxidyn::run::Model model = taxidyn::run::buildModel(cfg);
 
   // The first run of this config in the process, once (Google Benchmark calls this
-  // function several times): FFTW plans its sizes then (FFTW_MEASURE) and later Synths
+  // function several times): FFTW plans its sizes then and later Synths
   // of the same size reuse the plans. The runs are registered first, so this is cold.
   static std::map<std::string, double> first_cpu;
   std::string key;

@@ -65,8 +65,8 @@ LoadRecovery::LoadRecovery(const structure::ModalModel& modes,
 }
 
 void LoadRecovery::joinMaps() {
-  amap_.resize(channels(), 3 * p_);
-  amap_ << aq_, av_, aa_;
+  amap_.resize(channels(), 3 * p_ + af_.cols());
+  amap_ << aq_, av_, aa_, af_;
 }
 
 void LoadRecovery::addCut(const structure::ModalModel& m, const std::vector<int>& gear_nodes,
@@ -143,17 +143,24 @@ void LoadRecovery::apply(const stream::Chunk& modal, const stream::Chunk& forces
                          stream::Chunk& out, int col0) const {
   const int nc = channels();
   const int ng = static_cast<int>(af_.cols());
-  // One matrix-vector product per sample: y = [A_q A_v A_a]·[q; q̇; q̈] + A_f·F + c.
+  // One matrix-vector product per sample: y = [A_q A_v A_a]·[q; q̇; q̈] + A_f·F + c,
+  // the channels side by side (vectorized), each summed in input order.
+  const int nx = 3 * p_;
+  const double* a = amap_.data();
   for (int i = 0; i < modal.rows; ++i) {
     const double* x = &modal.data(i, 0);
     const double* f = &forces.data(i, 0);
     double* y = &out.data(i, col0);
-    for (int c = 0; c < nc; ++c) {
-      const double* a = &amap_(c, 0);  // row-major: contiguous per channel
-      double v = c_(c);
-      for (int j = 0; j < 3 * p_; ++j) v += a[j] * x[j];
-      for (int g = 0; g < ng; ++g) v += af_(c, g) * f[g];
-      y[c] = v;
+    for (int c = 0; c < nc; ++c) y[c] = c_(c);
+    for (int j = 0; j < nx; ++j) {
+      const double* aj = a + static_cast<std::ptrdiff_t>(j) * nc;
+      const double xj = x[j];
+      for (int c = 0; c < nc; ++c) y[c] += aj[c] * xj;
+    }
+    for (int g = 0; g < ng; ++g) {
+      const double* ag = a + static_cast<std::ptrdiff_t>(nx + g) * nc;
+      const double fg = f[g];
+      for (int c = 0; c < nc; ++c) y[c] += ag[c] * fg;
     }
   }
 }

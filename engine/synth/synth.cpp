@@ -61,8 +61,8 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
   rbuf_ = static_cast<double*>(fftw_malloc(sizeof(double) * n_));
   cbuf_ = newSpectrum(nc_);
   if (!rbuf_) throw std::bad_alloc();
-  fwd_ = fftw_plan_dft_r2c_1d(n_, rbuf_, cbuf_, FFTW_MEASURE);
-  inv_ = fftw_plan_dft_c2r_1d(n_, cbuf_, rbuf_, FFTW_MEASURE);
+  fwd_ = fftw_plan_dft_r2c_1d(n_, rbuf_, cbuf_, FFTW_ESTIMATE);
+  inv_ = fftw_plan_dft_c2r_1d(n_, cbuf_, rbuf_, FFTW_ESTIMATE);
   for (int i = 0; i < inputs(); ++i) uspec_.push_back(newSpectrum(nc_));
 
   // Modes that decay within a window go into transfer functions (outputs given).

@@ -171,3 +171,16 @@ TEST(Cli, UnstableStepStopsWithANumericalFaultNamingTimeAndGear) {
   EXPECT_EQ(r.err.find("nan"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out)) << "a failed run leaves no file that looks complete";
 }
+
+TEST(Cli, FftBackendGivesTheSameBytesInEveryProcess) {
+  // FFT plans chosen by timing (FFTW_MEASURE) differ from process to process and so do
+  // the last bits of the synthesis; the plans must be chosen by rule so that reruns
+  // (and resumed runs) reproduce a run exactly. Four processes, one output.
+  std::string first;
+  for (int k = 0; k < 4; ++k) {
+    const Result r = taxidyn("run " + reference() + " --set analysis.synth=fft --set motion.duration=4 -q -o -");
+    ASSERT_EQ(r.status, 0) << r.err;
+    if (k == 0) first = r.out;
+    EXPECT_TRUE(r.out == first) << "process " << k << " differs from the first";
+  }
+}

@@ -43,11 +43,13 @@ class LoadRecovery {
  private:
   void addCut(const structure::ModalModel& m, const std::vector<int>& gear_nodes,
               const CutParams& cut, Recovery rec);
-  void joinMaps();  // amap_ = [aq_ av_ aa_]
+  void joinMaps();  // amap_ = [aq_ av_ aa_ af_]
   int p_;
   std::vector<std::string> names_, units_;
   Eigen::MatrixXd aq_, av_, aa_, af_;
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> amap_;  // channels × 3p
+  // [A_q A_v A_a A_f] column-major (channels × (3p + gears)): per sample the channels
+  // are summed side by side, input by input, each in the order of its inputs.
+  Eigen::MatrixXd amap_;
   Eigen::VectorXd c_;
 };
 
