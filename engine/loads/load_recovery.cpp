@@ -1,5 +1,7 @@
 #include "taxidyn/loads/load_recovery.hpp"
 
+#include <algorithm>
+
 namespace taxidyn::loads {
 
 const char* recoveryName(Recovery r) { return r == Recovery::ModeDisplacement ? "md" : "fs"; }
@@ -65,8 +67,18 @@ LoadRecovery::LoadRecovery(const structure::ModalModel& modes,
 }
 
 void LoadRecovery::joinMaps() {
-  amap_.resize(channels(), 3 * p_ + af_.cols());
-  amap_ << aq_, av_, aa_, af_;
+  const int nc = channels(), ni = 3 * p_ + static_cast<int>(af_.cols());
+  Eigen::MatrixXd a(nc, ni + 1);
+  a << aq_, av_, aa_, af_, c_;
+  blocks_ = (nc + kBlock - 1) / kBlock;
+  amap_.assign(static_cast<size_t>(blocks_) * (ni + 1) * kBlock, 0.0);
+  for (int b = 0; b < blocks_; ++b) {
+    for (int j = 0; j <= ni; ++j) {
+      for (int k = 0; k < kBlock && b * kBlock + k < nc; ++k) {
+        amap_[(static_cast<size_t>(b) * (ni + 1) + j) * kBlock + k] = a(b * kBlock + k, j);
+      }
+    }
+  }
 }
 
 void LoadRecovery::addCut(const structure::ModalModel& m, const std::vector<int>& gear_nodes,
@@ -140,27 +152,24 @@ LoadRecovery LoadRecovery::restricted(const std::vector<int>& keep,
 }
 
 void LoadRecovery::apply(const stream::Chunk& modal, const stream::Chunk& forces,
-                         stream::Chunk& out, int col0) const {
+                         stream::Chunk& out, int col0, int every) const {
   const int nc = channels();
   const int ng = static_cast<int>(af_.cols());
-  // One matrix-vector product per sample: y = [A_q A_v A_a]·[q; q̇; q̈] + A_f·F + c,
-  // the channels side by side (vectorized), each summed in input order.
-  const int nx = 3 * p_;
-  const double* a = amap_.data();
-  for (int i = 0; i < modal.rows; ++i) {
+  // One matrix-vector product per sample: y = c + [A_q A_v A_a]·[q; q̇; q̈] + A_f·F,
+  // a block of channels at a time in registers, each summed in input order.
+  const int nx = 3 * p_, ni = nx + ng;
+  for (int i = modal.firstRowOf(every); i < modal.rows; i += every) {
     const double* x = &modal.data(i, 0);
     const double* f = &forces.data(i, 0);
     double* y = &out.data(i, col0);
-    for (int c = 0; c < nc; ++c) y[c] = c_(c);
-    for (int j = 0; j < nx; ++j) {
-      const double* aj = a + static_cast<std::ptrdiff_t>(j) * nc;
-      const double xj = x[j];
-      for (int c = 0; c < nc; ++c) y[c] += aj[c] * xj;
-    }
-    for (int g = 0; g < ng; ++g) {
-      const double* ag = a + static_cast<std::ptrdiff_t>(nx + g) * nc;
-      const double fg = f[g];
-      for (int c = 0; c < nc; ++c) y[c] += ag[c] * fg;
+    for (int b = 0; b < blocks_; ++b) {
+      const double* a = &amap_[static_cast<size_t>(b) * (ni + 1) * kBlock];
+      using Block = Eigen::Matrix<double, kBlock, 1>;
+      Block acc = Eigen::Map<const Block>(a + ni * kBlock);  // the constant
+      for (int j = 0; j < nx; ++j, a += kBlock) acc += Eigen::Map<const Block>(a) * x[j];
+      for (int g = 0; g < ng; ++g, a += kBlock) acc += Eigen::Map<const Block>(a) * f[g];
+      const int n = std::min(kBlock, nc - b * kBlock);
+      for (int k = 0; k < n; ++k) y[b * kBlock + k] = acc(k);
     }
   }
 }

@@ -168,10 +168,10 @@ Simulation::Simulation(const Model& model)
   static_.assign(out.data.data(), out.data.data() + out.columns());
 }
 
-void Simulation::checkBounds(const stream::Chunk& out) const {
+void Simulation::checkBounds(const stream::Chunk& out, int every) const {
   // A response past the sanity bound (or not a number) stops the run before it is written.
   const double bound = m_.cfg.analysis.response_bound;
-  for (int i = 0; i < out.rows; ++i) {
+  for (int i = out.firstRowOf(every); i < out.rows; i += every) {
     for (int c = 0; c < out.columns(); ++c) {
       const double v = out.data(i, c);
       if (std::abs(v) <= bound) continue;
@@ -203,23 +203,24 @@ SimulationState Simulation::initialState() const {
 }
 
 void Simulation::fillChannels(const loads::LoadRecovery& loads, const stream::Chunk& modal,
-                              const stream::Chunk& gear, stream::Chunk& out) const {
+                              const stream::Chunk& gear, stream::Chunk& out, int every) const {
   const int ng = static_cast<int>(m_.cfg.gears.size());
   out.first_step = modal.first_step;
   out.rows = modal.rows;
   out.dt = modal.dt;
+  const int first = out.firstRowOf(every);
   int col = 0;
   for (loads::GearQuantity q : gear_q_) {
     const int block = static_cast<int>(q);  // gear chunk blocks follow GearQuantity order
     for (int g = 0; g < ng; ++g, ++col) {
-      for (int i = 0; i < out.rows; ++i) out.data(i, col) = gear.data(i, block * ng + g);
+      for (int i = first; i < out.rows; i += every) out.data(i, col) = gear.data(i, block * ng + g);
     }
   }
-  loads.apply(modal, gear, out, col);
+  loads.apply(modal, gear, out, col, every);
 }
 
 void Simulation::synthesize(SimulationState& st, const stream::Chunk& modal,
-                            const stream::Chunk& gear) {
+                            const stream::Chunk& gear, int every) {
   const int ng = static_cast<int>(fs0_.size());
   const int rows = modal.rows;
   const int pt = th_.modes(), pk = static_cast<int>(keep_.size()), mf = synth_->modes();
@@ -229,11 +230,11 @@ void Simulation::synthesize(SimulationState& st, const stream::Chunk& modal,
   for (int i = 0; i < rows; ++i) {
     for (int g = 0; g < ng; ++g) u_.data(i, g) = gear.data(i, g) - fs0_[g];
   }
-  synth_->process(st.synth, u_, syn_, &fast_out_);
+  synth_->process(st.synth, u_, syn_, &fast_out_, every);
   // Kept load modes: rigid from the time history, flexible from the synthesis plus statics.
   load_modal_.first_step = modal.first_step;
   load_modal_.rows = rows;
-  for (int i = 0; i < rows; ++i) {
+  for (int i = load_modal_.firstRowOf(every); i < rows; i += every) {
     for (int k = 0; k < pk; ++k) {
       const int j = keep_[k];
       if (j < 2) {
@@ -264,9 +265,13 @@ void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& 
                          stream::Summary* summary) {
   const int k = hybrid_ ? m_.cfg.analysis.fd_stride : 1;
   const int stride = m_.cfg.analysis.output_stride / k;  // on the grid of the channels
+  // The channels are needed on the output rows, or at every sample for the summary's
+  // extremes; the synthesis needs the strut forces on its whole grid.
+  const int every = summary ? 1 : stride;
+  timehist::RowSelection sel{every * k, hybrid_ ? k : every * k};
   const int rows = static_cast<int>(std::min<long>(modal_.capacity(), n_samples_ - st.th.step));
   // The stream: time history → (synthesis) → loads → summary and sinks.
-  th_.process(st.th, rows, modal_, gear_);
+  th_.process(st.th, rows, modal_, gear_, sel);
   if (hybrid_) {
     // The synthesis step may be a multiple of the time history's: its samples of the forces.
     const stream::Chunk* mc = &modal_;
@@ -278,19 +283,19 @@ void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& 
       gc = &gear_c_;
       if (mc->rows == 0) return;
     }
-    synthesize(st, *mc, *gc);
-    fillChannels(kept_loads_, load_modal_, *gc, out_);
+    synthesize(st, *mc, *gc, every);
+    fillChannels(kept_loads_, load_modal_, *gc, out_, every);
     if (!synth_->fastModes().empty()) {
       // The fast modes' part of the load channels, from the transfer functions.
       const int col0 = out_.columns() - loads_.channels();
-      for (int i = 0; i < out_.rows; ++i) {
+      for (int i = out_.firstRowOf(every); i < out_.rows; i += every) {
         for (int c = 0; c < loads_.channels(); ++c) out_.data(i, col0 + c) += fast_out_.data(i, c);
       }
     }
   } else {
-    fillChannels(loads_, modal_, gear_, out_);
+    fillChannels(loads_, modal_, gear_, out_, every);
   }
-  checkBounds(out_);
+  checkBounds(out_, every);
   if (summary) summary->update(out_);
   for (stream::Sink* s : sinks) s->write(out_, stride);
   for (int i = 0; i < out_.rows; ++i) output_rows_ += (out_.first_step + i) % stride == 0;

@@ -166,7 +166,7 @@ void Synth::modalForces(const stream::Chunk& u) {
 }
 
 void Synth::process(SynthState& st, const stream::Chunk& u, stream::Chunk& out,
-                    stream::Chunk* outputs) {
+                    stream::Chunk* outputs, int every) {
   const int rows = u.rows;
   out.first_step = st.step;
   out.rows = rows;
@@ -175,10 +175,10 @@ void Synth::process(SynthState& st, const stream::Chunk& u, stream::Chunk& out,
     processFft(st, u, out);
     if (!fast_.empty()) processFast(st, rows, *outputs);
   } else {
-    processRecurrence(st, rows, out);
+    processRecurrence(st, rows, out, every);
   }
-  accelerations(rows, out);
-  // Carry the last sample's state and force into the next window.
+  accelerations(rows, every, out);
+  // Carry the last sample's state and force into the next window (its q, q̇ are always written).
   for (int j : slow_) {
     st.x(0, j) = out.data(rows - 1, j);
     st.x(1, j) = out.data(rows - 1, m_ + j);
@@ -187,7 +187,7 @@ void Synth::process(SynthState& st, const stream::Chunk& u, stream::Chunk& out,
   st.step += rows;
 }
 
-void Synth::processRecurrence(SynthState& st, int rows, stream::Chunk& out) {
+void Synth::processRecurrence(SynthState& st, int rows, stream::Chunk& out, int every) {
   // The first sample: at rest at the start of the run, else one step from the carry.
   for (int j = 0; j < m_; ++j) {
     const ModeRecurrence& r = rec_[j];
@@ -198,11 +198,15 @@ void Synth::processRecurrence(SynthState& st, int rows, stream::Chunk& out) {
   const double *a00 = &coef_[0], *a01 = a00 + m_, *a10 = a01 + m_, *a11 = a10 + m_;
   const double *b0q = a11 + m_, *b0v = b0q + m_, *b1q = b0v + m_, *b1v = b1q + m_;
   double* xq = &xr_(0, 0);  // xr_ is 2 × m column-major: q at 2j, q̇ at 2j+1
+  int next = out.firstRowOf(every);  // the next row asked for
   for (int i = 0;; ++i) {
-    double* q = &out.data(i, 0);
-    for (int j = 0; j < m_; ++j) {
-      q[j] = xq[2 * j];
-      q[m_ + j] = xq[2 * j + 1];
+    if (i == next || i + 1 == rows) {
+      double* q = &out.data(i, 0);
+      for (int j = 0; j < m_; ++j) {
+        q[j] = xq[2 * j];
+        q[m_ + j] = xq[2 * j + 1];
+      }
+      if (i == next) next += every;
     }
     if (i + 1 == rows) break;
     const double* f0 = &f_(i, 0);
@@ -279,9 +283,9 @@ void Synth::processFast(SynthState& st, int rows, stream::Chunk& outputs) {
   }
 }
 
-void Synth::accelerations(int rows, stream::Chunk& out) const {
+void Synth::accelerations(int rows, int every, stream::Chunk& out) const {
   const double *minv = minv_.data(), *c = c_.data(), *k = k_.data();
-  for (int i = 0; i < rows; ++i) {
+  for (int i = out.firstRowOf(every); i < rows; i += every) {
     double* q = &out.data(i, 0);
     const double* f = &f_(i, 0);
     for (int j : slow_) q[2 * m_ + j] = minv[j] * f[j] - c[j] * q[m_ + j] - k[j] * q[j];

@@ -122,11 +122,13 @@ void TimeHistory::dopriStep(TimeHistoryState& st) {
 }
 
 void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& modal,
-                               stream::Chunk& gear) {
+                               stream::Chunk& gear, RowSelection sel) {
   for (int i = 0; i < rows; ++i, ++st.step) {
     const double tn = static_cast<double>(st.step) * dt_;
     // Step until the sample lies in [t0, t0 + h): at a kink the step that starts there.
     while (!(tn < st.t0 + st.h)) dopriStep(st);
+    const bool full = st.step % sel.full == 0;
+    if (!full && st.step % sel.strut != 0) continue;  // nothing asked of this sample
     // Dense output at θ = (t_n − t0)/h, then the derivative on the step's pieces.
     const double th = (tn - st.t0) / st.h, h = st.h;
     const Eigen::MatrixXd& k = st.k;
@@ -137,6 +139,10 @@ void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& mo
       const double r5 = h * (d1 * k(j, 0) + d3 * k(j, 2) + d4 * k(j, 3) + d5 * k(j, 4) +
                              d6 * k(j, 5) + d7 * k(j, 6));
       xs_(j) = r1 + th * (r2 + (1.0 - th) * (r3 + th * (r4 + (1.0 - th) * r5)));
+    }
+    if (!full) {  // the strut forces only (what drives the synthesis)
+      for (int g = 0; g < gears(); ++g) gear.data(i, g) = strut(g, tn, xs_).force;
+      continue;
     }
     for (int g = 0; g < gears(); ++g) piece_[g] = gearPosition(g, st.t0 + 0.5 * st.h);
     rhs(tn, xs_, piece_.data(), work_.k1, eval_.data());

@@ -59,11 +59,11 @@ TimeHistoryState TimeHistory::initialState() const {
 }
 
 void TimeHistory::process(TimeHistoryState& st, int rows, stream::Chunk& modal,
-                          stream::Chunk& gear) {
+                          stream::Chunk& gear, RowSelection sel) {
   modal.first_step = gear.first_step = st.step;
   modal.rows = gear.rows = rows;
   if (ip_.scheme == Scheme::Dopri5) {
-    processDopri(st, rows, modal, gear);
+    processDopri(st, rows, modal, gear, sel);
   } else {
     processRk4(st, rows, modal, gear);
   }
@@ -85,6 +85,32 @@ void TimeHistory::record(int i, const Eigen::VectorXd& x, stream::Chunk& modal,
   }
 }
 
+TimeHistory::Strut TimeHistory::strut(int g, double t, const Eigen::VectorXd& x) const {
+  const gear::GearParams& gp = gears_[g];
+  // Attachment motion from the modes; stroke and rate relative to the unsprung mass.
+  double za = 0.0, zad = 0.0;
+  for (int j = 0; j < p_; ++j) {
+    za += phig_(j, g) * x(j);
+    zad += phig_(j, g) * x(p_ + j);
+  }
+  const int iu = 2 * p_, iv = 2 * p_ + gears();
+  const double s = s0_[g] + x(iu + g) - za;
+  const double sd = x(iv + g) - zad;
+  if (gear::airExhausted(gp, s)) {
+    throw NumericalError(t, gp.name,
+                         "stroke s = " + shortest(s) + " exhausts the air volume (A_a·s = " +
+                             shortest(gp.piston_area * s) + ", V_0 = " +
+                             shortest(gp.air_volume) + ")");
+  }
+  const double fs = gear::strutForce(gp, s, sd).total();
+  if (!std::isfinite(fs)) {
+    throw NumericalError(t, gp.name,
+                         "non-finite strut force " + shortest(fs) + " at stroke " + shortest(s) +
+                             ", rate " + shortest(sd));
+  }
+  return {s, sd, fs};
+}
+
 void TimeHistory::rhs(double t, const Eigen::VectorXd& x, const double* x_piece,
                       Eigen::VectorXd& xdot, GearEval* eval) {
   ++rhs_count_;
@@ -92,32 +118,18 @@ void TimeHistory::rhs(double t, const Eigen::VectorXd& x, const double* x_piece,
   const int iu = 2 * p_, iv = 2 * p_ + ng;
   for (int g = 0; g < ng; ++g) {
     const gear::GearParams& gp = gears_[g];
-    // Attachment motion from the modes; stroke and rate relative to the unsprung mass.
-    double za = 0.0, zad = 0.0;
-    for (int j = 0; j < p_; ++j) {
-      za += phig_(j, g) * x(j);
-      zad += phig_(j, g) * x(p_ + j);
-    }
+    const Strut st = strut(g, t, x);
     const double zu = x(iu + g), zud = x(iv + g);
-    const double s = s0_[g] + zu - za;
-    const double sd = zud - zad;
-    if (gear::airExhausted(gp, s)) {
-      throw NumericalError(t, gp.name,
-                           "stroke s = " + shortest(s) + " exhausts the air volume (A_a·s = " +
-                               shortest(gp.piston_area * s) + ", V_0 = " +
-                               shortest(gp.air_volume) + ")");
-    }
-    const double fs = gear::strutForce(gp, s, sd).total();
+    const double s = st.s, sd = st.sd, fs = st.force;
     // Tire on the runway piece under the wheel.
     const runway::ProfileSample r = runway_->evalOnPiece(gearPosition(g, t), x_piece[g]);
     const double delta = delta0_[g] + r.height - zu;
     const double deltad = r.slope * speed_ - zud;
     const double ft = gear::tireForce(gp, delta, deltad);
-    if (!std::isfinite(fs) || !std::isfinite(ft)) {
+    if (!std::isfinite(ft)) {
       throw NumericalError(t, gp.name,
-                           "non-finite gear force (strut " + shortest(fs) + ", tire " +
-                               shortest(ft) + ") at stroke " + shortest(s) + ", rate " +
-                               shortest(sd));
+                           "non-finite tire force " + shortest(ft) + " at deflection " +
+                               shortest(delta) + ", rate " + shortest(deltad));
     }
     dfs_[g] = fs - fs0_[g];
     xdot(iu + g) = zud;

@@ -24,9 +24,10 @@ class LoadRecovery {
   const std::vector<std::string>& units() const { return units_; }
 
   // out.data(i, col0 + c) = channel c at sample i, for the valid rows of `modal`
-  // (columns q, q̇, q̈, each p wide) and `forces` (strut force of gear g in column g).
+  // (columns q, q̇, q̈, each p wide) and `forces` (strut force of gear g in column g)
+  // whose sample index (modal.first_step + i) is a multiple of `every`.
   void apply(const stream::Chunk& modal, const stream::Chunk& forces, stream::Chunk& out,
-             int col0) const;
+             int col0, int every = 1) const;
 
   // The same channels from a subset of the modes: `keep` (mode indices, in order)
   // stay as inputs; every other mode j is held at q_fixed(j) (rates zero) and its part
@@ -43,13 +44,16 @@ class LoadRecovery {
  private:
   void addCut(const structure::ModalModel& m, const std::vector<int>& gear_nodes,
               const CutParams& cut, Recovery rec);
-  void joinMaps();  // amap_ = [aq_ av_ aa_ af_]
+  void joinMaps();  // amap_ from aq_ av_ aa_ af_ c_
   int p_;
   std::vector<std::string> names_, units_;
   Eigen::MatrixXd aq_, av_, aa_, af_;
-  // [A_q A_v A_a A_f] column-major (channels × (3p + gears)): per sample the channels
-  // are summed side by side, input by input, each in the order of its inputs.
-  Eigen::MatrixXd amap_;
+  // [A_q A_v A_a A_f c] by input, channels contiguous in blocks of kBlock (zero
+  // padded): per sample a block of channels is summed in registers, input by input,
+  // each channel in the order of its inputs.
+  static constexpr int kBlock = 8;
+  int blocks_ = 0;
+  std::vector<double> amap_;  // blocks × (3p + gears + 1) × kBlock
   Eigen::VectorXd c_;
 };
 

@@ -76,13 +76,16 @@ class Simulation {
                const Progress& progress = {});
 
  private:
-  // Output channels of the samples in `modal` (load modes) and `gear`.
+  // Output channels of the samples in `modal` (load modes) and `gear`, on the rows
+  // whose step is a multiple of `every` (the others are neither written nor summarized).
   void fillChannels(const loads::LoadRecovery& loads, const stream::Chunk& modal,
-                    const stream::Chunk& gear, stream::Chunk& out) const;
+                    const stream::Chunk& gear, stream::Chunk& out, int every = 1) const;
   // Throws NumericalError naming time and channel if a value is beyond the sanity bound.
-  void checkBounds(const stream::Chunk& out) const;
-  // Hybrid: synthesize the load modes from the time history's strut forces.
-  void synthesize(SimulationState& st, const stream::Chunk& modal, const stream::Chunk& gear);
+  void checkBounds(const stream::Chunk& out, int every) const;
+  // Hybrid: synthesize the load modes from the time history's strut forces (the load
+  // modes on the rows every `every`).
+  void synthesize(SimulationState& st, const stream::Chunk& modal, const stream::Chunk& gear,
+                  int every);
 
   const Model& m_;
   bool hybrid_;

@@ -21,6 +21,11 @@ struct Chunk {
   int capacity() const { return static_cast<int>(data.rows()); }
   int columns() const { return static_cast<int>(data.cols()); }
   double time(int i) const { return static_cast<double>(first_step + i) * dt; }
+  // The first row whose step is a multiple of `every` (≥ 1): the rows a sink writing
+  // every `every`-th sample takes are this one and every `every`-th after it.
+  int firstRowOf(int every) const {
+    return static_cast<int>((first_step + every - 1) / every * every - first_step);
+  }
   auto valid() { return data.topRows(rows); }
   auto valid() const { return data.topRows(rows); }
 };

@@ -60,18 +60,20 @@ class Synth {
   const std::vector<int>& fastModes() const { return fast_; }
 
   // `u`: input force increments (columns = inputs) for samples st.step … ; writes
-  // `out` (columns q, q̇, q̈, each m wide, increments) for the same rows, and the fast
-  // modes' part of the outputs into `outputs` (if there are fast modes).
+  // `out` (columns q, q̇, q̈, each m wide, increments) for the rows whose sample index
+  // is a multiple of `every` (the others are not needed downstream: only their inputs
+  // count), and the fast modes' part of the outputs into `outputs` (if there are fast
+  // modes) for every row.
   void process(SynthState& st, const stream::Chunk& u, stream::Chunk& out,
-               stream::Chunk* outputs = nullptr);
+               stream::Chunk* outputs = nullptr, int every = 1);
 
  private:
   void modalForces(const stream::Chunk& u);
-  void processRecurrence(SynthState& st, int rows, stream::Chunk& out);
+  void processRecurrence(SynthState& st, int rows, stream::Chunk& out, int every);
   void processFft(SynthState& st, const stream::Chunk& u, stream::Chunk& out);
   void processFast(SynthState& st, int rows, stream::Chunk& outputs);
   void impulseSpectrum(int j, int comp);  // of q (comp 0) or q̇ (1) into cbuf_, ÷ n_
-  void accelerations(int rows, stream::Chunk& out) const;
+  void accelerations(int rows, int every, stream::Chunk& out) const;  // rows every `every`
 
   SynthParams p_;
   int m_;

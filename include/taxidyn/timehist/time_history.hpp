@@ -53,6 +53,16 @@ struct IntegratorParams {
   Breakpoints breaks = Breakpoints::Split;  // Rk4 only (Dopri5 always lands on them)
 };
 
+// Which rows of a window process() fills (by sample index `step`): rows with
+// step % full == 0 get every column; the other rows with step % strut == 0 only the
+// strut forces (block 0 of the gear chunk); the rest keep what they held. The adaptive
+// scheme computes only what is asked for; the fixed-step one evaluates every sample
+// anyway and fills every row. `full` must be a multiple of `strut`.
+struct RowSelection {
+  int full = 1;
+  int strut = 1;
+};
+
 // Columns of the modal chunk: q (total), q̇, q̈, each p wide.
 // Columns of the gear chunk: for each quantity block (F_s, F_t, s, ṡ) one column per gear.
 class TimeHistory {
@@ -68,7 +78,8 @@ class TimeHistory {
 
   // Writes samples st.step .. st.step+rows−1 into the chunks (rows ≤ capacity) and
   // advances the state by `rows` steps. Throws NumericalError on an invalid state.
-  void process(TimeHistoryState& st, int rows, stream::Chunk& modal, stream::Chunk& gear);
+  void process(TimeHistoryState& st, int rows, stream::Chunk& modal, stream::Chunk& gear,
+               RowSelection sel = {});
 
   // Runway position of gear g at time t [length].
   double gearPosition(int g, double t) const { return x0_[g] + speed_ * t; }
@@ -80,12 +91,19 @@ class TimeHistory {
   long rejectedSteps() const { return rejected_; }
 
  private:
+  // Stroke, stroke rate and strut force of gear g in state x at time t; throws
+  // NumericalError if the stroke exhausts the air volume or the force is not finite.
+  struct Strut {
+    double s, sd, force;
+  };
+  Strut strut(int g, double t, const Eigen::VectorXd& x) const;
   // ẋ at (t, x); the profile piece of gear g is the one containing x_piece[g].
   void rhs(double t, const Eigen::VectorXd& x, const double* x_piece, Eigen::VectorXd& xdot,
            GearEval* eval);
 
   void processRk4(TimeHistoryState& st, int rows, stream::Chunk& modal, stream::Chunk& gear);
-  void processDopri(TimeHistoryState& st, int rows, stream::Chunk& modal, stream::Chunk& gear);
+  void processDopri(TimeHistoryState& st, int rows, stream::Chunk& modal, stream::Chunk& gear,
+                    RowSelection sel);
   // One accepted Dormand–Prince step from the end of the current one.
   void dopriStep(TimeHistoryState& st);
   // The first breakpoint time of any gear after t (+inf if none) [time].
