@@ -155,17 +155,25 @@ int cmdRun(const Options& o) {
   const std::unique_ptr<stream::Sink> out = stream::makeSink(o.output, o.format);
   if (auto* f64 = dynamic_cast<stream::F64Sink*>(out.get())) f64->setUnits(sim.channelUnits());
   const std::vector<stream::Sink*> sinks{out.get()};
+  // The summary's extremes need every sample's channels, which a run without one does
+  // not compute (only the output rows).
   stream::Summary summary(sim.channelNames(), sim.staticValues());
+  stream::Summary* const kept = o.summary.empty() ? nullptr : &summary;
   run::SimulationState st;
   if (!o.resume.empty()) {
     // Continue a checkpointed run: its state, its summary, its outputs cut to match.
     const run::Checkpoint cp = run::readCheckpoint(o.resume, opt.config_hash);
     sim.checkState(cp.state, o.resume);
-    if (cp.sinks.size() != sinks.size() || cp.stats.size() != sim.channelNames().size()) {
+    if (cp.sinks.size() != sinks.size() || (!cp.stats.empty() && cp.stats.size() != sim.channelNames().size())) {
       throw ConfigError(o.resume, "", "checkpoint of a run with other outputs; expected the same outputs");
     }
+    if (kept && cp.stats.empty()) {
+      throw ConfigError(o.resume, "",
+                        "checkpoint of a run without --summary, so the extremes before it are unknown; "
+                        "expected --summary on the run that wrote the checkpoint too");
+    }
     st = cp.state;
-    summary.restore(cp.stats, cp.samples);
+    if (kept) summary.restore(cp.stats, cp.samples);
     sim.resumeCounters(cp.sinks.front().rows);
     for (size_t i = 0; i < sinks.size(); ++i) sinks[i]->resume(sim.channelNames(), cp.sinks[i]);
     spdlog::info("resuming {} at t = {}", o.resume, shortest(static_cast<double>(st.th.step) * cfg.analysis.dt));
@@ -196,7 +204,7 @@ int cmdRun(const Options& o) {
   try {
     ProgressBar bar(!o.quiet);
     opt.progress = [&](double t, double d) { bar(t, d); };
-    outcome = run::drive(sim, st, sinks, &summary, opt);
+    outcome = run::drive(sim, st, sinks, kept, opt);
   } catch (const NumericalError& e) {
     // Keep every complete window, say where it stops, and report the fault.
     end = {false, e.what(), lastWritten()};

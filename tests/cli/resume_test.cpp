@@ -125,6 +125,50 @@ TEST(Survive, SignalsStopAtAWindowBoundaryWithACheckpointAndResumeIdentically) {
   }
 }
 
+// The "channels" object of a summary (its extremes), without the run facts.
+std::string summaryChannels(const fs::path& p) {
+  const std::string s = slurp(p);
+  const size_t at = s.find("\"channels\"");
+  return at == std::string::npos ? std::string() : s.substr(at);
+}
+
+TEST(Survive, ASummaryResumedFromItsCheckpointHasTheExtremesOfTheWholeRun) {
+  const fs::path d = scratch();
+  const std::vector<std::string> dur{"--set", "motion.duration=600"};
+  std::vector<std::string> ref_args = dur;
+  ref_args.insert(ref_args.end(), {"--summary", (d / "ref.json").string()});
+  ASSERT_EQ(run(longRun(d / "ref.csv", ref_args), d), 0);
+  const fs::path out = d / "s.csv", ck = d / "ck", js = d / "s.json";
+  std::vector<std::string> args = dur;
+  args.insert(args.end(), {"--summary", js.string(), "--checkpoint", ck.string()});
+  const pid_t pid = start(longRun(out, args), d);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait(pid), 143);
+  args.insert(args.end(), {"--resume", ck.string()});
+  ASSERT_EQ(run(longRun(out, args), d), 0) << slurp(d / "stderr");
+  EXPECT_TRUE(slurp(out) == slurp(d / "ref.csv"));
+  EXPECT_FALSE(summaryChannels(d / "ref.json").empty());
+  EXPECT_EQ(summaryChannels(js), summaryChannels(d / "ref.json"));
+}
+
+TEST(Survive, ResumeWithASummaryRefusesACheckpointWrittenWithoutOne) {
+  // Without --summary a run computes only its output rows: the extremes of the samples
+  // before the checkpoint are not known, and a summary must not pretend they are.
+  const fs::path d = scratch();
+  const fs::path ck = d / "ck";
+  const pid_t pid = start(longRun(d / "a.csv", {"--set", "motion.duration=600", "--checkpoint", ck.string()}), d);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait(pid), 143);
+  EXPECT_EQ(run(longRun(d / "a.csv", {"--set", "motion.duration=600", "--summary", (d / "a.json").string(),
+                                       "--resume", ck.string()}),
+                d),
+            2);
+  EXPECT_NE(slurp(d / "stderr").find("without --summary"), std::string::npos) << slurp(d / "stderr");
+  EXPECT_FALSE(fs::exists(d / "a.json"));
+}
+
 TEST(Survive, ResumeRefusesACheckpointOfAnotherConfigOrADamagedOne) {
   const fs::path d = scratch();
   const fs::path ck = d / "ck";
