@@ -22,6 +22,7 @@ endif()
 option(TAXIDYN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TAXIDYN_BUILD_TESTS "Build the test suite" ON)
 option(TAXIDYN_BUILD_BENCH "Build the benchmarks" ON)
+option(TAXIDYN_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
 
 if(TAXIDYN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -31,10 +32,41 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
+find_package(Threads REQUIRED)
+
+# A static executable starts in a third of the time of one that loads eight shared
+# libraries (~2.5 ms against ~8 ms here), which is most of a short run's CPU time in a
+# batch of thousands. Then spdlog, fmt and toml++ are compiled in from their headers
+# and FFTW is taken from its archive (Debian ships libfftw3.a).
+option(TAXIDYN_STATIC "Link the taxidyn executable statically" ON)
+if(TAXIDYN_SANITIZE OR TAXIDYN_FUZZ)
+  set(TAXIDYN_STATIC OFF)  # sanitizer runtimes are shared; fuzz/ compiles toml++ itself
+endif()
+if(TAXIDYN_STATIC)
+  add_library(taxidyn_fftw3 INTERFACE)
+  find_path(FFTW3_INCLUDE_DIR fftw3.h REQUIRED)
+  find_library(FFTW3_ARCHIVE libfftw3.a REQUIRED)
+  target_include_directories(taxidyn_fftw3 INTERFACE ${FFTW3_INCLUDE_DIR})
+  target_link_libraries(taxidyn_fftw3 INTERFACE ${FFTW3_ARCHIVE})
+  add_library(taxidyn_spdlog INTERFACE)
+  target_compile_definitions(taxidyn_spdlog INTERFACE SPDLOG_FMT_EXTERNAL)
+  target_include_directories(taxidyn_spdlog INTERFACE
+    $<TARGET_PROPERTY:spdlog::spdlog_header_only,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_link_libraries(taxidyn_spdlog INTERFACE fmt::fmt-header-only Threads::Threads)
+  add_library(taxidyn_toml INTERFACE)
+  target_include_directories(taxidyn_toml INTERFACE
+    $<TARGET_PROPERTY:tomlplusplus::tomlplusplus,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_compile_definitions(taxidyn_toml INTERFACE TOML_HEADER_ONLY=1)
+else()
+  pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+  add_library(taxidyn_fftw3 ALIAS PkgConfig::FFTW3)
+  add_library(taxidyn_spdlog ALIAS spdlog::spdlog)
+  add_library(taxidyn_toml ALIAS tomlplusplus::tomlplusplus)
+endif()
 
 # One library per stage of the stream (see ../shared/design/architecture.md).
 function(taxidyn_stage name)
@@ -50,19 +82,22 @@ function(taxidyn_stage name)
   target_link_libraries(taxidyn_${name} ${_scope} Eigen3::Eigen ${ARGN})
 endfunction()
 
-taxidyn_stage(common spdlog::spdlog)
+taxidyn_stage(common taxidyn_spdlog)
 taxidyn_stage(structure taxidyn_common)
 taxidyn_stage(runway taxidyn_common)
 taxidyn_stage(gear taxidyn_common)
 taxidyn_stage(loads taxidyn_structure)
 taxidyn_stage(timehist taxidyn_structure taxidyn_gear taxidyn_runway)
 taxidyn_stage(stream taxidyn_common)
-taxidyn_stage(synth taxidyn_stream PkgConfig::FFTW3)
-taxidyn_stage(config taxidyn_structure taxidyn_gear taxidyn_runway taxidyn_loads tomlplusplus::tomlplusplus)
+taxidyn_stage(synth taxidyn_stream taxidyn_fftw3)
+taxidyn_stage(config taxidyn_structure taxidyn_gear taxidyn_runway taxidyn_loads taxidyn_toml)
 taxidyn_stage(run taxidyn_config taxidyn_timehist taxidyn_synth taxidyn_loads taxidyn_stream)
 
 add_executable(taxidyn apps/taxidyn/main.cpp)
-target_link_libraries(taxidyn PRIVATE taxidyn_run CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(taxidyn PRIVATE taxidyn_run CLI11::CLI11 taxidyn_spdlog)
+if(TAXIDYN_STATIC)
+  target_link_options(taxidyn PRIVATE -static)
+endif()
 
 if(TAXIDYN_BUILD_TESTS)
   enable_testing()
@@ -75,7 +110,6 @@ if(TAXIDYN_BUILD_BENCH)
 endif()
 
 # libFuzzer targets for the config loader and the profile reader (clang; see fuzz/).
-option(TAXIDYN_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
 if(TAXIDYN_FUZZ)
   add_subdirectory(fuzz)
 endif()

@@ -123,22 +123,40 @@ void TimeHistory::dopriStep(TimeHistoryState& st) {
 
 void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& modal,
                                stream::Chunk& gear, RowSelection sel) {
+  // The dense output's coefficients per state (r1 … r5), computed once per step for
+  // all the samples in it; stale at the start of every window (the state may have been
+  // restored from a checkpoint).
+  bool stale = true;
+  const int n = static_cast<int>(xs_.size());
   for (int i = 0; i < rows; ++i, ++st.step) {
     const double tn = static_cast<double>(st.step) * dt_;
     // Step until the sample lies in [t0, t0 + h): at a kink the step that starts there.
-    while (!(tn < st.t0 + st.h)) dopriStep(st);
+    while (!(tn < st.t0 + st.h)) {
+      dopriStep(st);
+      stale = true;
+    }
     const bool full = st.step % sel.full == 0;
     if (!full && st.step % sel.strut != 0) continue;  // nothing asked of this sample
+    const double h = st.h;
+    if (stale) {
+      const Eigen::MatrixXd& k = st.k;
+      for (int j = 0; j < n; ++j) {
+        const double r2 = st.x(j) - st.x0(j);
+        const double r3 = h * k(j, 0) - r2;
+        cont_(j, 0) = st.x0(j);
+        cont_(j, 1) = r2;
+        cont_(j, 2) = r3;
+        cont_(j, 3) = r2 - h * k(j, 6) - r3;
+        cont_(j, 4) = h * (d1 * k(j, 0) + d3 * k(j, 2) + d4 * k(j, 3) + d5 * k(j, 4) +
+                           d6 * k(j, 5) + d7 * k(j, 6));
+      }
+      stale = false;
+    }
     // Dense output at θ = (t_n − t0)/h, then the derivative on the step's pieces.
-    const double th = (tn - st.t0) / st.h, h = st.h;
-    const Eigen::MatrixXd& k = st.k;
-    for (int j = 0; j < xs_.size(); ++j) {
-      const double r1 = st.x0(j), r2 = st.x(j) - st.x0(j);
-      const double r3 = h * k(j, 0) - r2;
-      const double r4 = r2 - h * k(j, 6) - r3;
-      const double r5 = h * (d1 * k(j, 0) + d3 * k(j, 2) + d4 * k(j, 3) + d5 * k(j, 4) +
-                             d6 * k(j, 5) + d7 * k(j, 6));
-      xs_(j) = r1 + th * (r2 + (1.0 - th) * (r3 + th * (r4 + (1.0 - th) * r5)));
+    const double th = (tn - st.t0) / h;
+    for (int j = 0; j < n; ++j) {
+      const double* r = &cont_(j, 0);
+      xs_(j) = r[0] + th * (r[1] + (1.0 - th) * (r[2] + th * (r[3] + (1.0 - th) * r[4])));
     }
     if (!full) {  // the strut forces only (what drives the synthesis)
       for (int g = 0; g < gears(); ++g) gear.data(i, g) = strut(g, tn, xs_).force;

@@ -40,6 +40,7 @@ TimeHistory::TimeHistory(const structure::ModalModel& modes,
   const int n = 2 * p_ + 2 * ng;
   work_.resize(n);
   for (Eigen::VectorXd* v : {&xs_, &xe_, &err_}) v->setZero(n);
+  cont_.setZero(n, 5);
   dfs_.assign(ng, 0.0);
   piece_.assign(ng, 0.0);
   breaks_.reserve(64);

@@ -125,6 +125,7 @@ class TimeHistory {
   // Work space (allocated once).
   Rk4Work work_;
   Eigen::VectorXd xs_, xe_, err_;  // Dopri5 stage state, step end, error estimate
+  stream::RowMatrix cont_;         // Dopri5 dense output coefficients of the current step, n × 5
   std::vector<double> dfs_, piece_, breaks_;
   std::vector<GearEval> eval_;
   long rhs_count_ = 0;
