@@ -117,7 +117,7 @@ std::string factsJson(const config::RunConfig& cfg, const run::Simulation& sim,
   if (cfg.analysis.method == config::Method::Hybrid) {
     num("fd_modes", cfg.analysis.fd_modes);
     f += std::string("  \"synth\": \"") + synth::backendName(sim.synthBackend()) + "\",\n";
-    num("window", cfg.analysis.window);
+    num("window", sim.window());
   }
   num("dt", cfg.analysis.dt);
   num("output_dt", cfg.analysis.output_dt);

@@ -271,7 +271,7 @@ AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam
   if (a.output_stride % a.fd_stride != 0)
     r.fail("output_dt", r.seen("output_dt", a.output_dt),
            "a whole multiple of fd_dt = " + shortest(a.fd_dt) + " [time]");
-  a.window = r.integer("window", 16, kMaxWindow, "a window length in samples", a.window);
+  if (r.has("window")) a.window = r.integer("window", 16, kMaxWindow, "a window length in samples");
   const SynthChoice synths[] = {SynthChoice::Auto, SynthChoice::Fft, SynthChoice::Recurrence};
   a.synth = synths[r.choice("synth", {synthChoiceName(synths[0]), synthChoiceName(synths[1]),
                                       synthChoiceName(synths[2])}, 0)];

@@ -38,6 +38,12 @@ const char* gearUnit(loads::GearQuantity q) {
   return "";
 }
 
+// Default windows, from the benchmark (tools/bench, synth_bench): the recurrence and
+// the direct time history cost the same per sample in any window and run fastest in
+// short ones (the chunks stay in cache; 128 samples: 20 % less CPU than 1024 on the
+// reference); the FFT path's transforms cost less per sample in long ones.
+constexpr int kShortWindow = 128, kFftWindow = 1024;
+
 // Auto: the cheaper backend by a flop model per sample (calibrated by bench/):
 // the recurrence costs every mode, the FFT path only the modes that outlive a window
 // (per-mode FFT, ~150 flops per mode-sample) plus transforms per gear and channel.
@@ -47,14 +53,15 @@ synth::Backend chooseBackend(config::SynthChoice c, const structure::ModalModel&
     return c == config::SynthChoice::Fft ? synth::Backend::Fft : synth::Backend::Recurrence;
   }
   const int mf = modes.modes() - 2;
+  const int w = a.window > 0 ? a.window : kFftWindow;  // the FFT path's window
   int slow = 0;
   for (int j = 2; j < modes.modes(); ++j) {
-    slow += std::exp(-modes.zeta(j) * modes.omega(j) * a.dt * a.window) > synth::kDecayed;
+    slow += std::exp(-modes.zeta(j) * modes.omega(j) * a.dt * w) > synth::kDecayed;
   }
-  const double n = 2.0 * a.window, per_transform = 2.5 * n * std::log2(n) / a.window;
+  const double n = 2.0 * w, per_transform = 2.5 * n * std::log2(n) / w;
   const double rec = mf * (10.0 + 3.0 * channels);
   const double fft = slow * (150.0 + 3.0 * channels) + (gears + channels) * per_transform +
-                     8.0 * gears * channels * (n / 2 + 1) / a.window;
+                     8.0 * gears * channels * (n / 2 + 1) / w;
   return fft < rec ? synth::Backend::Fft : synth::Backend::Recurrence;
 }
 
@@ -117,8 +124,11 @@ Simulation::Simulation(const Model& model)
   units_.insert(units_.end(), loads_.units().begin(), loads_.units().end());
 
   n_samples_ = static_cast<long>(std::floor(cfg.motion.duration / cfg.analysis.dt + 1e-9)) + 1;
-  const int w = cfg.analysis.window;
   const int ng = static_cast<int>(cfg.gears.size());
+  if (hybrid_) backend_ = chooseBackend(cfg.analysis.synth, load_modes_, ng, loads_.channels(), cfg.analysis);
+  a_ = cfg.analysis;
+  if (a_.window == 0) a_.window = hybrid_ && backend_ == synth::Backend::Fft ? kFftWindow : kShortWindow;
+  const int w = a_.window;
   const int pl = load_modes_.modes();
   modal_ = stream::Chunk(w, 3 * th_.modes(), cfg.analysis.dt);
   gear_ = stream::Chunk(w, 4 * ng, cfg.analysis.dt);
@@ -127,9 +137,7 @@ Simulation::Simulation(const Model& model)
     fs0_.push_back(gear::strutForce(cfg.gears[g], model.statics.gears[g].stroke, 0.0).total());
   }
   if (hybrid_) {
-    backend_ = chooseBackend(cfg.analysis.synth, load_modes_, ng, loads_.channels(), cfg.analysis);
-    synth_ = std::make_unique<synth::Synth>(
-        synthParams(load_modes_, cfg.gears, cfg.analysis, backend_, loads_));
+    synth_ = std::make_unique<synth::Synth>(synthParams(load_modes_, cfg.gears, a_, backend_, loads_));
     const int k = cfg.analysis.fd_stride;
     const int wc = w / k + 2;
     const double fdt = cfg.analysis.dt * k;
@@ -263,8 +271,8 @@ void decimate(const stream::Chunk& in, int k, stream::Chunk& out) {
 
 void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& sinks,
                          stream::Summary* summary) {
-  const int k = hybrid_ ? m_.cfg.analysis.fd_stride : 1;
-  const int stride = m_.cfg.analysis.output_stride / k;  // on the grid of the channels
+  const int k = hybrid_ ? a_.fd_stride : 1;
+  const int stride = a_.output_stride / k;  // on the grid of the channels
   // The channels are needed on the output rows, or at every sample for the summary's
   // extremes; the synthesis needs the strut forces on its whole grid.
   const int every = summary ? 1 : stride;

@@ -140,7 +140,7 @@ TEST(ReferenceConfig, GivesTheSpecRunwayMotionAndAnalysis) {
   EXPECT_EQ(c.analysis.dt, 0.00025);
   EXPECT_EQ(c.analysis.output_dt, 0.002);
   EXPECT_EQ(c.analysis.output_stride, 8);
-  EXPECT_EQ(c.analysis.window, 1024);
+  EXPECT_EQ(c.analysis.window, 0);  // not set: the run chooses it by backend
 }
 
 TEST(ReferenceConfig, GivesTheStudyCutsSortedByNode) {
@@ -261,7 +261,7 @@ TEST(Validation, EachBadConfigNamesItsKeyAndTheExpectation) {
        "multiple"},
       {"output_dt below dt", "output_dt = 0.002 ", "output_dt = 0.0001 ", "analysis.output_dt", "at least"},
       {"dt above duration", "dt = 0.00025 ", "dt = 20.0 ", "analysis.dt", "duration"},
-      {"window 8", "window = 1024", "window = 8", "analysis.window", "at least 16"},
+      {"window 8", "# window = 128", "window = 8", "analysis.window", "at least 16"},
       {"th_modes 27", "th_modes = 8", "th_modes = 27", "analysis.th_modes", "2..26"},
       {"fd_modes 1", "fd_modes = 14", "fd_modes = 1", "analysis.fd_modes", "2..26"},
       {"nan", "ei = 2.9e9", "ei = nan", "structure.ei", "finite"},

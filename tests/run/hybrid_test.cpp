@@ -223,3 +223,17 @@ TEST(Hybrid, ResponseBeyondTheSanityBoundStopsBeforeItIsWritten) {
     for (size_t c = 1; c < r.size(); ++c) EXPECT_LE(std::abs(r[c]), 1.25e6);
   }
 }
+
+TEST(Hybrid, WindowDefaultsByBackendAndAnExplicitOneIsKept) {
+  // Short windows for the recurrence and the direct method (cache), long ones for the
+  // FFT path (transform cost per sample); the output does not depend on it (above).
+  const auto window = [](const std::vector<std::string>& sets) {
+    const run::Model model = run::buildModel(taxidyn::testing::referenceConfig(sets));
+    const run::Simulation sim(model);
+    return std::make_pair(sim.window(), sim.synthBackend());
+  };
+  EXPECT_EQ(window({}), std::make_pair(128, synth::Backend::Recurrence));
+  EXPECT_EQ(window({"analysis.synth=fft"}), std::make_pair(1024, synth::Backend::Fft));
+  EXPECT_EQ(window({"analysis.synth=fft", "analysis.window=300"}).first, 300);
+  EXPECT_EQ(window({"analysis.method=time-history"}).first, 128);
+}

@@ -31,7 +31,7 @@ struct AnalysisParams {
   int output_stride = 8;    // output_dt / dt, derived [-]
   double fd_dt = 0.00025;   // synthesis step (hybrid), a whole multiple of dt [time]
   int fd_stride = 1;        // fd_dt / dt, derived [-]
-  int window = 1024;        // samples per window / chunk [-], ≥ 16
+  int window = 0;           // samples per window / chunk [-], ≥ 16; 0: by backend (run::Simulation)
   SynthChoice synth = SynthChoice::Auto;  // synthesis backend of the hybrid
   Integrator integrator = Integrator::Dopri5;  // scheme of the time history
   double tolerance = 1e-8;  // dopri5: relative local error per step [-]

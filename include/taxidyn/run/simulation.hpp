@@ -61,6 +61,8 @@ class Simulation {
   void checkState(const SimulationState& st, const std::string& file) const;
   // The synthesis backend in use (hybrid only).
   synth::Backend synthBackend() const { return backend_; }
+  // Samples per window: the config's, or the backend's default.
+  int window() const { return a_.window; }
 
   SimulationState initialState() const;
   // Counters so far (steps and rows of this process's windows), with the given wall time.
@@ -88,6 +90,7 @@ class Simulation {
                   int every);
 
   const Model& m_;
+  config::AnalysisParams a_;  // the config's, window resolved
   bool hybrid_;
   structure::ModalModel th_modes_;    // modes of the time history
   structure::ModalModel load_modes_;  // modes the loads are recovered from
