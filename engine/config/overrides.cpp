@@ -3,6 +3,7 @@
 #include <string_view>
 
 #include "taxidyn/common/error.hpp"
+#include "taxidyn/common/text.hpp"
 #include "toml_guard.hpp"
 
 namespace taxidyn::config {
@@ -11,18 +12,15 @@ namespace {
 
 constexpr const char* kSet = "--set";
 
-std::string_view trim(std::string_view s) {
-  const auto first = s.find_first_not_of(" \t");
-  if (first == std::string_view::npos) return {};
-  return s.substr(first, s.find_last_not_of(" \t") - first + 1);
-}
+// What trim removes around a key part or a bare-string value: spaces and tabs.
+constexpr std::string_view kBlanks = " \t";
 
 // The dotted key split into its parts; empty if any part is empty.
 std::vector<std::string> splitKey(std::string_view key) {
   std::vector<std::string> parts;
   for (std::size_t from = 0;;) {
     const auto dot = key.find('.', from);
-    const std::string_view part = trim(key.substr(from, dot == std::string_view::npos ? dot : dot - from));
+    const std::string_view part = trim(key.substr(from, dot == std::string_view::npos ? dot : dot - from), kBlanks);
     if (part.empty()) return {};
     parts.emplace_back(part);
     if (dot == std::string_view::npos) return parts;
@@ -43,7 +41,7 @@ toml::table parseValue(std::string_view text) {
     }
   }
   toml::table t;
-  t.insert("v", std::string(trim(text)));
+  t.insert("v", std::string(trim(text, kBlanks)));
   return t;
 }
 

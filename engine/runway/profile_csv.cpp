@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "taxidyn/common/error.hpp"
+#include "taxidyn/common/text.hpp"
 #include "taxidyn/runway/profile.hpp"
 
 namespace taxidyn::runway {
@@ -17,12 +18,9 @@ namespace {
 
 constexpr const char* kColumns = "two comma-separated columns distance,elevation";
 
-std::string_view trim(std::string_view s) {
-  const auto first = s.find_first_not_of(" \t\r\f\v");
-  if (first == std::string_view::npos) return {};
-  const auto last = s.find_last_not_of(" \t\r\f\v");
-  return s.substr(first, last - first + 1);
-}
+// What trim removes around a line and its fields: ASCII white space but the newline
+// (CR from files written on Windows, FF, VT).
+constexpr std::string_view kBlanks = " \t\r\f\v";
 
 // Largest magnitude accepted, as for the config's real keys: larger values overflow
 // downstream (slopes times speed and tire damping).
@@ -67,7 +65,7 @@ std::vector<std::string_view> splitFields(std::string_view line) {
   std::size_t from = 0;
   for (;;) {
     const auto comma = line.find(',', from);
-    fields.push_back(trim(line.substr(from, comma == std::string_view::npos ? comma : comma - from)));
+    fields.push_back(trim(line.substr(from, comma == std::string_view::npos ? comma : comma - from), kBlanks));
     if (comma == std::string_view::npos) return fields;
     from = comma + 1;
   }
@@ -105,7 +103,7 @@ TabulatedParams readProfileCsv(const std::string& path) {
     ++line_no;
     std::string_view body = line;
     if (line_no == 1 && body.starts_with("\xEF\xBB\xBF")) body.remove_prefix(3);  // UTF-8 BOM
-    body = trim(body);
+    body = trim(body, kBlanks);
     // Blank lines and comments carry no data.
     if (body.empty() || body.front() == '#') continue;
 

@@ -1,44 +1,24 @@
 // The command line as users call it: exit statuses, messages, streamed output.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
+
+#include "support/cli_helpers.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+using taxidyn::testing::lines;
+using taxidyn::testing::Result;
+using taxidyn::testing::slurp;
 
-struct Result {
-  int status;       // exit status
-  std::string out;  // stdout
-  std::string err;  // stderr
-};
+fs::path scratch() { return taxidyn::testing::scratchDir("taxidyn_cli_"); }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-fs::path scratch() {
-  const fs::path d = fs::path(::testing::TempDir()) /
-                     ("taxidyn_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-  fs::create_directories(d);
-  return d;
-}
-
-Result taxidyn(const std::string& args) {
-  const fs::path d = scratch();
-  const std::string cmd = std::string(TAXIDYN_BINARY) + " " + args + " >" + (d / "stdout").string() +
-                          " 2>" + (d / "stderr").string();
-  const int rc = std::system(cmd.c_str());
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(d / "stdout"), slurp(d / "stderr")};
-}
+// `taxidyn <args>`, its stdout and stderr captured in the test's scratch directory.
+Result cli(const std::string& args) { return taxidyn::testing::runTaxidyn(scratch(), args); }
 
 std::string reference() { return std::string(TAXIDYN_SOURCE_DIR) + "/configs/reference-beam-am2.toml"; }
 
@@ -53,16 +33,10 @@ fs::path editedConfig(const std::string& from, const std::string& to) {
   return p;
 }
 
-int lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
-
 }  // namespace
 
 TEST(Cli, RunStreamsTheTwelveChannelsOfTheReferenceToStdout) {
-  const Result r = taxidyn("run " + reference() + " --set analysis.th_modes=14 -q -o -");
+  const Result r = cli("run " + reference() + " --set analysis.th_modes=14 -q -o -");
   ASSERT_EQ(r.status, 0) << r.err;
   const std::string header = r.out.substr(0, r.out.find('\n'));
   EXPECT_EQ(header,
@@ -75,8 +49,8 @@ TEST(Cli, RunStreamsTheTwelveChannelsOfTheReferenceToStdout) {
 
 TEST(Cli, SummaryRecordsPeaksAtEveryStepAndRunFacts) {
   const fs::path d = scratch();
-  const Result r = taxidyn("run " + reference() + " -q -o " + (d / "o.csv").string() + " --summary " +
-                           (d / "s.json").string() + " --set analysis.th_modes=14");
+  const Result r = cli("run " + reference() + " -q -o " + (d / "o.csv").string() + " --summary " +
+                       (d / "s.json").string() + " --set analysis.th_modes=14");
   ASSERT_EQ(r.status, 0) << r.err;
   const std::string s = slurp(d / "s.json");
   EXPECT_NE(s.find("\"complete\": true"), std::string::npos);
@@ -90,7 +64,7 @@ TEST(Cli, SummaryRecordsPeaksAtEveryStepAndRunFacts) {
 }
 
 TEST(Cli, ModesListsAllTwentySixWithFrequencies) {
-  const Result r = taxidyn("modes " + reference());
+  const Result r = cli("modes " + reference());
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(lines(r.out), 27);
   EXPECT_NE(r.out.find("3,flexible,0.385"), std::string::npos);
@@ -98,7 +72,7 @@ TEST(Cli, ModesListsAllTwentySixWithFrequencies) {
 }
 
 TEST(Cli, StaticPrintsGearLoadsFromRigidBodyStatics) {
-  const Result r = taxidyn("static " + reference());
+  const Result r = cli("static " + reference());
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("nose,15798.85714285714"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("main,39497.14285714285"), std::string::npos) << r.out;
@@ -106,7 +80,7 @@ TEST(Cli, StaticPrintsGearLoadsFromRigidBodyStatics) {
 }
 
 TEST(Cli, CheckAcceptsTheReferenceConfig) {
-  EXPECT_EQ(taxidyn("check " + reference()).status, 0);
+  EXPECT_EQ(cli("check " + reference()).status, 0);
 }
 
 struct BadCase {
@@ -122,7 +96,7 @@ TEST_P(CliBadConfig, ExitsWithStatusTwoNamingFileAndKey) {
   const BadCase& c = GetParam();
   const fs::path cfg = editedConfig(c.from, c.to);
   const fs::path out = scratch() / "never.csv";
-  const Result r = taxidyn("run " + cfg.string() + " -q -o " + out.string());
+  const Result r = cli("run " + cfg.string() + " -q -o " + out.string());
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find(cfg.string()), std::string::npos) << r.err;
   EXPECT_NE(r.err.find(c.key), std::string::npos) << r.err;
@@ -145,26 +119,26 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& info) { return std::string(info.param.name); });
 
 TEST(Cli, BadOverrideNamesTheKey) {
-  const Result r = taxidyn("run " + reference() + " -q --set gear.main.stroke=-1 -o -");
+  const Result r = cli("run " + reference() + " -q --set gear.main.stroke=-1 -o -");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("gear.main.stroke"), std::string::npos) << r.err;
 }
 
 TEST(Cli, MissingConfigFileIsAConfigError) {
-  const Result r = taxidyn("run /nonexistent/x.toml -q -o -");
+  const Result r = cli("run /nonexistent/x.toml -q -o -");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("/nonexistent/x.toml"), std::string::npos) << r.err;
 }
 
 TEST(Cli, UnknownSubcommandIsAUsageError) {
-  EXPECT_EQ(taxidyn("fly").status, 1);
+  EXPECT_EQ(cli("fly").status, 1);
 }
 
 TEST(Cli, UnstableStepStopsWithANumericalFaultNamingTimeAndGear) {
   // 26 modes at dt = 0.004: ω·dt ≈ 3.7 for the highest mode, beyond RK4's stability limit.
   const fs::path out = scratch() / "unstable.csv";
-  const Result r = taxidyn("run " + reference() + " -q --set analysis.integrator=rk4 --set analysis.th_modes=26 --set analysis.dt=0.004" +
-                           " --set analysis.output_dt=0.004 -o " + out.string());
+  const Result r = cli("run " + reference() + " -q --set analysis.integrator=rk4 --set analysis.th_modes=26 --set analysis.dt=0.004" +
+                       " --set analysis.output_dt=0.004 -o " + out.string());
   EXPECT_EQ(r.status, 3) << r.err;
   EXPECT_NE(r.err.find("numerical fault at t = "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("gear '"), std::string::npos) << r.err;
@@ -178,7 +152,7 @@ TEST(Cli, FftBackendGivesTheSameBytesInEveryProcess) {
   // (and resumed runs) reproduce a run exactly. Four processes, one output.
   std::string first;
   for (int k = 0; k < 4; ++k) {
-    const Result r = taxidyn("run " + reference() + " --set analysis.synth=fft --set motion.duration=4 -q -o -");
+    const Result r = cli("run " + reference() + " --set analysis.synth=fft --set motion.duration=4 -q -o -");
     ASSERT_EQ(r.status, 0) << r.err;
     if (k == 0) first = r.out;
     EXPECT_TRUE(r.out == first) << "process " << k << " differs from the first";

@@ -2,11 +2,9 @@
 // `run`, `check` and `static` with exit status 2, one line on stderr naming the file,
 // the key or line and what was expected, nothing on stdout and no output file left.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cctype>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -14,9 +12,14 @@
 #include <string>
 #include <vector>
 
+#include "support/cli_helpers.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
+using taxidyn::testing::Result;
+using taxidyn::testing::runTaxidyn;
+using taxidyn::testing::slurp;
 
 const fs::path kCorpus = fs::path(TAXIDYN_SOURCE_DIR) / "tests" / "corpus";
 
@@ -52,27 +55,6 @@ std::vector<Case> readManifest() {
   return cases;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-struct Result {
-  int status;
-  std::string out;
-  std::string err;
-};
-
-// Runs taxidyn with `args` in `cwd`; stdout and stderr captured next to, not in, it.
-Result taxidyn(const fs::path& capture, const std::string& args) {
-  const std::string cmd = std::string(TAXIDYN_BINARY) + " " + args + " >'" + (capture / "stdout").string() +
-                          "' 2>'" + (capture / "stderr").string() + "'";
-  const int rc = std::system(cmd.c_str());
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(capture / "stdout"), slurp(capture / "stderr")};
-}
-
 std::string testName(const std::string& file) {
   std::string n = fs::path(file).stem().string();
   std::replace_if(n.begin(), n.end(), [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); }, '_');
@@ -106,7 +88,7 @@ void expectRejected(const Case& c) {
   };
   for (const std::string& command : commands) {
     SCOPED_TRACE(command);
-    const Result r = taxidyn(scratch, command);
+    const Result r = runTaxidyn(scratch, command);
     EXPECT_EQ(r.status, 2) << r.err;
     EXPECT_EQ(r.out, "") << "stdout carries data only";
     // Exactly one line: a single newline, at the end.
@@ -159,7 +141,7 @@ TEST(Corpus, TheBaseConfigsAreValid) {
   const fs::path scratch = fs::path(::testing::TempDir()) / "taxidyn_corpus_valid";
   fs::create_directories(scratch);
   for (const char* name : {"base.toml", "table.toml"}) {
-    const Result r = taxidyn(scratch, "check -q '" + (kCorpus / "valid" / name).string() + "'");
+    const Result r = runTaxidyn(scratch, "check -q '" + (kCorpus / "valid" / name).string() + "'");
     EXPECT_EQ(r.status, 0) << name << ": " << r.err;
     EXPECT_EQ(r.err, "") << name;
   }

@@ -3,8 +3,6 @@
 // file and the reason, and no file left under the final or the partial name; a closed
 // pipe ends the run at once and quietly.
 #include <gtest/gtest.h>
-#include <sys/mount.h>
-#include <sys/stat.h>
 #include <sys/wait.h>
 
 #include <cerrno>
@@ -13,30 +11,20 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <string>
+
+#include "support/cli_helpers.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+using taxidyn::testing::isCharDevice;
+using taxidyn::testing::lines;
+using taxidyn::testing::slurp;
+using taxidyn::testing::SmallTmpfs;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-fs::path scratch() {
-  const fs::path d = fs::path(::testing::TempDir()) /
-                     ("taxidyn_io_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-  static std::string last;  // emptied once per test, at its first call
-  if (d.string() != last) fs::remove_all(d);
-  last = d.string();
-  fs::create_directories(d);
-  return d;
-}
+fs::path scratch() { return taxidyn::testing::scratchDir("taxidyn_io_"); }
 
 std::string binary() { return TAXIDYN_BINARY; }
 std::string reference() { return std::string(TAXIDYN_SOURCE_DIR) + "/configs/reference-beam-am2.toml"; }
@@ -61,17 +49,6 @@ Result run(const std::string& args, const std::string& out = "/dev/null") {
   return shell(binary() + " run " + reference() + " -q " + args + " >" + out + " 2>" + err.string());
 }
 
-int lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
-
-bool isCharDevice(const fs::path& p) {
-  struct stat s {};
-  return ::stat(p.c_str(), &s) == 0 && S_ISCHR(s.st_mode);
-}
-
 // One line, "taxidyn: error: <name>: ...: <reason>".
 void expectOneLineNaming(const std::string& err, const std::string& name, int errnum) {
   EXPECT_EQ(lines(err), 1) << err;
@@ -88,23 +65,6 @@ class SigpipeDisposition {
 
  private:
   void (*old_)(int);
-};
-
-// A small tmpfs (needs root; the test is skipped otherwise).
-class SmallTmpfs {
- public:
-  SmallTmpfs(const fs::path& dir, const char* size) : dir_(dir) {
-    fs::create_directories(dir_);
-    ok_ = ::mount("tmpfs", dir_.c_str(), "tmpfs", 0, (std::string("size=") + size).c_str()) == 0;
-  }
-  ~SmallTmpfs() {
-    if (ok_) ::umount2(dir_.c_str(), MNT_DETACH);
-  }
-  bool ok() const { return ok_; }
-
- private:
-  fs::path dir_;
-  bool ok_ = false;
 };
 
 }  // namespace

@@ -16,28 +16,18 @@
 #include <thread>
 #include <vector>
 
+#include "support/cli_helpers.hpp"
+
 extern char** environ;
 
 namespace {
 
 namespace fs = std::filesystem;
+using taxidyn::testing::slurp;
 
 std::string reference() { return std::string(TAXIDYN_SOURCE_DIR) + "/configs/reference-beam-am2.toml"; }
 
-fs::path scratch() {
-  const fs::path d = fs::path(::testing::TempDir()) /
-                     ("taxidyn_resume_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+fs::path scratch() { return taxidyn::testing::scratchDir("taxidyn_resume_"); }
 
 // Starts taxidyn with `args` (stdout and stderr to files in `dir`); returns its pid.
 pid_t start(const std::vector<std::string>& args, const fs::path& dir) {
@@ -69,6 +59,17 @@ std::vector<std::string> longRun(const fs::path& out, const std::vector<std::str
   std::vector<std::string> a{"run", reference(), "-q", "--set", "motion.duration=60", "-o", out.string()};
   a.insert(a.end(), more.begin(), more.end());
   return a;
+}
+
+// Starts taxidyn with `args` (output to files in `dir`), sends it SIGTERM after `after`
+// and returns its exit status: 143 when it stopped as asked (writing its checkpoint if
+// `args` name one).
+int stoppedWithCheckpoint(const std::vector<std::string>& args, const fs::path& dir,
+                          std::chrono::milliseconds after = std::chrono::milliseconds(200)) {
+  const pid_t pid = start(args, dir);
+  std::this_thread::sleep_for(after);
+  kill(pid, SIGTERM);
+  return wait(pid);
 }
 
 }  // namespace
@@ -141,10 +142,7 @@ TEST(Survive, ASummaryResumedFromItsCheckpointHasTheExtremesOfTheWholeRun) {
   const fs::path out = d / "s.csv", ck = d / "ck", js = d / "s.json";
   std::vector<std::string> args = dur;
   args.insert(args.end(), {"--summary", js.string(), "--checkpoint", ck.string()});
-  const pid_t pid = start(longRun(out, args), d);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  kill(pid, SIGTERM);
-  ASSERT_EQ(wait(pid), 143);
+  ASSERT_EQ(stoppedWithCheckpoint(longRun(out, args), d, std::chrono::milliseconds(300)), 143);
   args.insert(args.end(), {"--resume", ck.string()});
   ASSERT_EQ(run(longRun(out, args), d), 0) << slurp(d / "stderr");
   EXPECT_TRUE(slurp(out) == slurp(d / "ref.csv"));
@@ -157,10 +155,8 @@ TEST(Survive, ResumeWithASummaryRefusesACheckpointWrittenWithoutOne) {
   // before the checkpoint are not known, and a summary must not pretend they are.
   const fs::path d = scratch();
   const fs::path ck = d / "ck";
-  const pid_t pid = start(longRun(d / "a.csv", {"--set", "motion.duration=600", "--checkpoint", ck.string()}), d);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  kill(pid, SIGTERM);
-  ASSERT_EQ(wait(pid), 143);
+  ASSERT_EQ(stoppedWithCheckpoint(longRun(d / "a.csv", {"--set", "motion.duration=600", "--checkpoint", ck.string()}), d),
+            143);
   EXPECT_EQ(run(longRun(d / "a.csv", {"--set", "motion.duration=600", "--summary", (d / "a.json").string(),
                                        "--resume", ck.string()}),
                 d),
@@ -172,10 +168,8 @@ TEST(Survive, ResumeWithASummaryRefusesACheckpointWrittenWithoutOne) {
 TEST(Survive, ResumeRefusesACheckpointOfAnotherConfigOrADamagedOne) {
   const fs::path d = scratch();
   const fs::path ck = d / "ck";
-  const pid_t pid = start(longRun(d / "a.csv", {"--set", "motion.duration=600", "--checkpoint", ck.string()}), d);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  kill(pid, SIGTERM);
-  ASSERT_EQ(wait(pid), 143);
+  ASSERT_EQ(stoppedWithCheckpoint(longRun(d / "a.csv", {"--set", "motion.duration=600", "--checkpoint", ck.string()}), d),
+            143);
   EXPECT_EQ(run(longRun(d / "a.csv", {"--set", "motion.duration=600", "--set", "motion.speed=600.0", "--resume", ck.string()}), d), 2);
   EXPECT_NE(slurp(d / "stderr").find("another config"), std::string::npos) << slurp(d / "stderr");
   // Cut the checkpoint short: it must be refused, not misread.

@@ -2,32 +2,21 @@
 // methods, statics, checkpoints, and no allocation in the steady state.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <new>
 
+#include "support/alloc_counter.hpp"  // this executable's one includer: defines operator new
 #include "support/run_helpers.hpp"
 #include "taxidyn/common/error.hpp"
 
 using namespace taxidyn;
 using taxidyn::testing::MemorySink;
 
-// Counts operator new while armed (the steady-state test below).
 namespace {
-std::atomic<bool> g_count{false};
-std::atomic<long> g_news{0};
-}  // namespace
-void* operator new(std::size_t n) {
-  if (g_count.load(std::memory_order_relaxed)) g_news.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
-namespace {
+// Counts operator new while armed (the steady-state test below).
+using taxidyn::testing::g_count;
+using taxidyn::testing::g_news;
 
 std::vector<std::string> hybrid(const std::vector<std::string>& more) {
   std::vector<std::string> s{"analysis.method=hybrid", "analysis.th_modes=8", "analysis.fd_modes=14"};

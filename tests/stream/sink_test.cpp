@@ -2,44 +2,32 @@
 // the f64 layout and its sidecar, write errors (full device, file size limit, full
 // file system) and no allocation per write.
 #include <gtest/gtest.h>
-#include <sys/mount.h>
 #include <sys/resource.h>
-#include <sys/stat.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <memory>
-#include <new>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "support/alloc_counter.hpp"  // this executable's one includer: defines operator new
+#include "support/cli_helpers.hpp"
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/stream/sink.hpp"
-
-// Counts operator new while armed (the steady-state tests).
-namespace {
-std::atomic<bool> g_count{false};
-std::atomic<long> g_news{0};
-}  // namespace
-void* operator new(std::size_t n) {
-  if (g_count.load(std::memory_order_relaxed)) g_news.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 
 using namespace taxidyn;
+// Counts operator new while armed (the steady-state tests).
+using taxidyn::testing::g_count;
+using taxidyn::testing::g_news;
+using taxidyn::testing::isCharDevice;
+using taxidyn::testing::slurp;
+using taxidyn::testing::SmallTmpfs;
 using stream::Chunk;
 using stream::Sink;
 using stream::SinkPosition;
@@ -47,26 +35,7 @@ namespace fs = std::filesystem;
 
 constexpr double kDt = 0.0005;  // sample step of the test chunks [time]
 
-fs::path scratch() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string name = std::string(info->test_suite_name()) + "_" + info->name();
-  for (char& c : name) {
-    if (c == '/') c = '_';
-  }
-  const fs::path d = fs::path(::testing::TempDir()) / ("taxidyn_sink_" + name);
-  static std::string last;  // emptied once per test, at its first call
-  if (name != last) fs::remove_all(d);
-  last = name;
-  fs::create_directories(d);
-  return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+fs::path scratch() { return taxidyn::testing::scratchDir("taxidyn_sink_"); }
 
 std::vector<std::string> names(int channels) {
   std::vector<std::string> n;
@@ -96,11 +65,6 @@ std::vector<double> readF64(const fs::path& p) {
     std::memcpy(&v[i], &u, 8);
   }
   return v;
-}
-
-bool isCharDevice(const fs::path& p) {
-  struct stat s {};
-  return ::stat(p.c_str(), &s) == 0 && S_ISCHR(s.st_mode);
 }
 
 // Both formats, through the factory.
@@ -370,23 +334,6 @@ TEST_P(SinkFormat, FileSizeLimitFailsWithEfbigAndLeavesNothing) {
   EXPECT_NE(message.find(std::strerror(EFBIG)), std::string::npos) << message;
   EXPECT_TRUE(fs::is_empty(p.parent_path())) << "no final, partial or sidecar file after an I/O failure";
 }
-
-// A small tmpfs (needs root; skipped otherwise): ENOSPC from a real file system.
-class SmallTmpfs {
- public:
-  SmallTmpfs(const fs::path& dir, const char* size) : dir_(dir) {
-    fs::create_directories(dir_);
-    ok_ = ::mount("tmpfs", dir_.c_str(), "tmpfs", 0, (std::string("size=") + size).c_str()) == 0;
-  }
-  ~SmallTmpfs() {
-    if (ok_) ::umount2(dir_.c_str(), MNT_DETACH);
-  }
-  bool ok() const { return ok_; }
-
- private:
-  fs::path dir_;
-  bool ok_ = false;
-};
 
 TEST_P(SinkFormat, FullFileSystemFailsWithEnospcAndLeavesNothing) {
   const fs::path dir = scratch() / "mnt";

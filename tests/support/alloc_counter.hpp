@@ -1,0 +1,35 @@
+#pragma once
+// Counts calls of the global operator new while armed, for the tests that a steady
+// state does not allocate:
+//
+//   taxidyn::testing::g_news = 0;
+//   taxidyn::testing::g_count = true;
+//   ... the code that must not allocate ...
+//   taxidyn::testing::g_count = false;
+//   EXPECT_EQ(taxidyn::testing::g_news.load(), 0);
+//
+// This header DEFINES the replacement global operator new and operator delete, which
+// may be defined only once in a program: include it in exactly one .cpp of a test
+// executable (today tests/run/hybrid_test.cpp in test_run and tests/stream/sink_test.cpp
+// in test_stream). A second includer in the same executable fails to link with a
+// multiple definition of operator new.
+#include <atomic>
+#include <cstddef>
+#include <cstdlib>
+#include <new>
+
+namespace taxidyn::testing {
+
+inline std::atomic<bool> g_count{false};  // armed: count the calls of operator new
+inline std::atomic<long> g_news{0};       // calls of operator new counted while armed
+
+}  // namespace taxidyn::testing
+
+void* operator new(std::size_t n) {
+  if (taxidyn::testing::g_count.load(std::memory_order_relaxed))
+    taxidyn::testing::g_news.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
