@@ -125,6 +125,10 @@ std::string factsJson(const config::RunConfig& cfg, const run::Simulation& sim,
   num("steps", static_cast<double>(st.steps));
   num("output_rows", static_cast<double>(st.output_rows));
   num("rhs_evaluations", static_cast<double>(st.rhs_evaluations));
+  if (cfg.analysis.integrator == config::Integrator::Dopri5) {
+    num("accepted_steps", static_cast<double>(st.accepted_steps));
+    num("rejected_steps", static_cast<double>(st.rejected_steps));
+  }
   num("split_steps", static_cast<double>(st.split_steps));
   num("wall_seconds", st.wall_seconds);
   f += "  \"peak_rss_bytes\": " + std::to_string(st.peak_rss_bytes);

@@ -314,6 +314,8 @@ RunStats Simulation::stats(double wall_seconds) const {
   stats.steps = n_samples_ - 1;
   stats.output_rows = output_rows_;
   stats.rhs_evaluations = th_.rhsEvaluations();
+  stats.accepted_steps = th_.acceptedSteps();
+  stats.rejected_steps = th_.rejectedSteps();
   stats.split_steps = th_.splitSteps();
   stats.wall_seconds = wall_seconds;
   stats.peak_rss_bytes = stream::peakRssBytes();

@@ -33,6 +33,8 @@ struct RunStats {
   long output_rows = 0;     // rows written to the sinks [-]
   long rhs_evaluations = 0; // right-hand-side evaluations of the time history [-]
   long split_steps = 0;     // steps split at runway breakpoints [-]
+  long accepted_steps = 0;  // adaptive scheme: accepted steps [-]
+  long rejected_steps = 0;  // adaptive scheme: rejected trial steps [-]
   double wall_seconds = 0;  // [s]
   long peak_rss_bytes = 0;  // [bytes]
 };
