@@ -28,11 +28,26 @@ std::vector<std::string> splitKey(std::string_view key) {
   }
 }
 
+// True if `v` (trimmed) cannot be a TOML value: one starts with a digit, a sign, a
+// quote or a bracket, or with one of the keywords true, false, inf and nan. Such text
+// is a bare string without asking the parser, whose refusal is an exception (costly
+// the first time in a static executable: the unwinder sorts its tables, ~2 ms here).
+bool plainlyBare(std::string_view v) {
+  if (v.empty()) return false;
+  const char c = v.front();
+  const bool letter = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z');
+  if (!letter) return false;
+  for (std::string_view k : {"true", "false", "inf", "nan"}) {
+    if (v.starts_with(k)) return false;  // the parser decides ("true # note" is a boolean)
+  }
+  return true;
+}
+
 // VALUE as TOML ("v = VALUE"); text that is not one TOML value is a bare string.
 toml::table parseValue(std::string_view text) {
   // Text that toml++ 3.3 cannot classify safely never reaches it (toml_guard.hpp): it
   // is taken as a bare string.
-  if (!findUnsafeCodePoint(text)) {
+  if (!plainlyBare(trim(text, kBlanks)) && !findUnsafeCodePoint(text)) {
     try {
       toml::table t = toml::parse("v = " + std::string(text), std::string_view(kSet));
       if (t.size() == 1 && t.contains("v")) return t;

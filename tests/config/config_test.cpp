@@ -387,6 +387,36 @@ TEST(Overrides, BadValuesAreReportedByValidation) {
       << typo.what();
 }
 
+TEST(Overrides, ValuesAreTypedAsTomlWouldTypeThem) {
+  // motion.speed wants a number: what each text becomes shows in the refusal. Text that
+  // starts with a letter is a bare string unless it starts with a TOML keyword, which
+  // the parser then reads as TOML would (a comment after it included).
+  const struct {
+    const char* text;
+    const char* got;
+  } cases[] = {
+      {"time-history", "got \"time-history\" (a string)"},
+      {"fast", "got \"fast\" (a string)"},
+      {"true", "(a boolean)"},
+      {"true # a note", "(a boolean)"},
+      {"false", "(a boolean)"},
+      {"information", "got \"information\" (a string)"},
+      {"nanometre", "got \"nanometre\" (a string)"},
+      {"'quoted'", "got \"quoted\" (a string)"},
+      {"[1, 2]", "got an array"},
+  };
+  for (const auto& c : cases) {
+    const ConfigError e = errorOf(referenceText(), {std::string("motion.speed=") + c.text});
+    EXPECT_EQ(e.key(), "motion.speed") << c.text;
+    EXPECT_NE(std::string(e.what()).find(c.got), std::string::npos) << c.text << ": " << e.what();
+  }
+  // Keywords that are numbers reach the number check (not the type check).
+  for (const char* t : {"nan", "inf", "-inf"}) {
+    const ConfigError e = errorOf(referenceText(), {std::string("motion.speed=") + t});
+    EXPECT_EQ(std::string(e.what()).find("(a string)"), std::string::npos) << t << ": " << e.what();
+  }
+}
+
 TEST(Overrides, MalformedOverridesAreRejected) {
   struct Bad {
     std::string set, word;
