@@ -32,7 +32,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         taxidyn::config::parseConfig(text, FUZZ_DATA_DIR "/fuzz-input.toml", overrides);
     // What validation promises downstream.
     if (c.gears.empty() || c.analysis.dt <= 0 || c.analysis.output_stride < 1 || c.analysis.fd_stride < 1 ||
-        c.analysis.window < 16 || c.beam.elements < 1) {
+        (c.analysis.window != 0 && c.analysis.window < 16) || c.beam.elements < 1) {  // window 0: by backend
       std::fprintf(stderr, "validation let an invalid config through\n");
       std::abort();
     }
