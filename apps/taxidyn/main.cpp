@@ -141,9 +141,9 @@ int cmdRun(const Options& o) {
   const run::Model model = run::buildModel(cfg);
   run::Simulation sim(model);
   if (cfg.analysis.method == config::Method::Hybrid) {
-    spdlog::info("{}: hybrid, {}-mode time history, {}-mode synthesis ({}), dt = {}, {} steps, {} channels",
+    spdlog::info("{}: hybrid, {}-mode time history, {}-mode synthesis ({}, window {}), dt = {}, {} steps, {} channels",
                  cfg.file, cfg.analysis.th_modes, cfg.analysis.fd_modes,
-                 synth::backendName(sim.synthBackend()), shortest(cfg.analysis.dt), sim.totalSteps(),
+                 synth::backendName(sim.synthBackend()), sim.window(), shortest(cfg.analysis.dt), sim.totalSteps(),
                  sim.channelNames().size());
   } else {
     spdlog::info("{}: time history with {} modes, dt = {}, {} steps, {} channels", cfg.file,
