@@ -35,6 +35,7 @@ endfunction()
 
 taxidyn_fuzzer(fuzz_config $<TARGET_OBJECTS:fuzz_tomlpp>)
 target_link_libraries(fuzz_config PRIVATE taxidyn_config)
+target_include_directories(fuzz_config PRIVATE ${PROJECT_SOURCE_DIR}/engine/config)  # toml_guard.hpp
 # Relative profile paths in fuzzed configs resolve to the profile seeds.
 target_compile_definitions(fuzz_config PRIVATE FUZZ_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/corpus/profile")
 

@@ -14,8 +14,72 @@
 #include <string_view>
 #include <vector>
 
+#include <toml++/toml.h>
+
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/config/config.hpp"
+#include "toml_guard.hpp"  // engine/config, internal
+
+namespace {
+
+// The code points for which toml++ 3.3's is_non_ascii_horizontal_whitespace reaches
+// its unreachable default (see engine/config/toml_guard.hpp). They are not whitespace.
+bool risky(char32_t c) {
+  if (c < 0xA0 || c > 0xFEFF) return false;
+  const auto idx = (static_cast<std::uint64_t>(c) - 0xA0) / 0x3FA;
+  if ((1ull << idx) & 0x7FFFFFFFFFFFF75Eull) return false;
+  if (c == 0xA0 || c == 0x3000 || c == 0xFEFF) return false;
+  return idx != 5 && idx != 7;
+}
+
+// `text` with every risky code point replaced by U+E000, which toml++ classifies the same
+// way (not whitespace, not a key character) without undefined behaviour.
+std::string withoutRisky(const std::string& text) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size();) {
+    const auto b0 = static_cast<unsigned char>(text[i]);
+    if (b0 >= 0xC2 && b0 <= 0xDF && i + 1 < text.size() &&
+        (static_cast<unsigned char>(text[i + 1]) & 0xC0) == 0x80) {
+      const char32_t c = (char32_t(b0 & 0x1F) << 6) | (static_cast<unsigned char>(text[i + 1]) & 0x3F);
+      if (risky(c)) {
+        out += "\xEE\x80\x80";
+        i += 2;
+        continue;
+      }
+    } else if (b0 >= 0xE0 && b0 <= 0xEF && i + 2 < text.size() &&
+               (static_cast<unsigned char>(text[i + 1]) & 0xC0) == 0x80 &&
+               (static_cast<unsigned char>(text[i + 2]) & 0xC0) == 0x80) {
+      const char32_t c = (char32_t(b0 & 0x0F) << 12) |
+                         (char32_t(static_cast<unsigned char>(text[i + 1]) & 0x3F) << 6) |
+                         (static_cast<unsigned char>(text[i + 2]) & 0x3F);
+      if (c >= 0x800 && !(c >= 0xD800 && c <= 0xDFFF) && risky(c)) {
+        out += "\xEE\x80\x80";
+        i += 3;
+        continue;
+      }
+    }
+    out += text[i++];
+  }
+  return out;
+}
+
+// The guard must not refuse valid TOML (outside its documented case, a non-ASCII
+// character after a backslash in a multi-line string): parse the text with the risky code
+// points neutralised; if that parses, the guard's refusal was a false positive.
+void checkGuard(const std::string& text) {
+  const auto bad = taxidyn::config::findUnsafeCodePoint(text);
+  if (!bad || bad->in_string) return;
+  try {
+    (void)toml::parse(withoutRisky(text));
+  } catch (const toml::parse_error&) {
+    return;  // invalid TOML anyway
+  }
+  std::fprintf(stderr, "guard refused valid TOML at line %d, column %d (U+%04X)\n", bad->line, bad->column,
+               static_cast<unsigned>(bad->code_point));
+  std::abort();
+}
+
+}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
@@ -27,6 +91,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (line.starts_with("#set ")) overrides.emplace_back(line.substr(5));
     from = end + 1;
   }
+  checkGuard(text);
   try {
     const taxidyn::config::RunConfig c =
         taxidyn::config::parseConfig(text, FUZZ_DATA_DIR "/fuzz-input.toml", overrides);

@@ -47,9 +47,10 @@ bool plainlyBare(std::string_view v) {
 toml::table parseValue(std::string_view text) {
   // Text that toml++ 3.3 cannot classify safely never reaches it (toml_guard.hpp): it
   // is taken as a bare string.
-  if (!plainlyBare(trim(text, kBlanks)) && !findUnsafeCodePoint(text)) {
+  const std::string line = "v = " + std::string(text);  // the guard reads it as the parser will
+  if (!plainlyBare(trim(text, kBlanks)) && !findUnsafeCodePoint(line)) {
     try {
-      toml::table t = toml::parse("v = " + std::string(text), std::string_view(kSet));
+      toml::table t = toml::parse(line, std::string_view(kSet));
       if (t.size() == 1 && t.contains("v")) return t;
     } catch (const toml::parse_error&) {
       // not TOML: fall through to the bare string

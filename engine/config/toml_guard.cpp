@@ -1,6 +1,7 @@
 #include "toml_guard.hpp"
 
 #include <algorithm>
+#include <vector>
 
 namespace taxidyn::config {
 
@@ -32,18 +33,6 @@ std::size_t decodeUtf8(std::string_view s, std::size_t i, char32_t& cp) {
 
 enum class State { Normal, Comment, Basic, Literal, MultiBasic, MultiLiteral };
 
-// In valid TOML a quote opens a string only right after one of these. After anything
-// else (`1"..."`) the parser is still scanning a bare value, up to ~126 characters to
-// the next space, ',', ']', '}' or '#', and classifies what follows the quote too.
-bool opensString(char prev) {
-  switch (prev) {
-    case ' ': case '\t': case '\r': case '\n': case '=': case '[': case '{': case ',': case '.':
-      return true;
-    default:
-      return false;
-  }
-}
-
 }  // namespace
 
 std::optional<UnsafeCodePoint> findUnsafeCodePoint(std::string_view s) {
@@ -52,7 +41,13 @@ std::optional<UnsafeCodePoint> findUnsafeCodePoint(std::string_view s) {
   // After a backslash in a multi-line basic string: the next code point is classified;
   // after a line-ending backslash, every one up to the first that is not whitespace.
   bool after_backslash = false, continuing = false;
-  char prev = '\n';  // the byte before the current one (start of text: a line start)
+  // Outside strings: the parser scans a bare value (a number, date, boolean…) from its
+  // first character to the next space, tab, newline, ',', ']', '}' or '#', reading
+  // quotes on the way as plain characters; a quote opens a string only where a key or a
+  // value starts.
+  bool bare = false;        // inside such a bare value
+  bool value_next = false;  // a value may start here (after '=', in an array, after a date)
+  std::vector<char> open;   // '[' (array) and '{' (inline table) of the values being read
   std::size_t i = 0;
   if (s.starts_with("\xEF\xBB\xBF")) i = 3;  // the parser skips a leading BOM
   const auto quotes = [&](char q) {
@@ -67,14 +62,12 @@ std::optional<UnsafeCodePoint> findUnsafeCodePoint(std::string_view s) {
       char32_t cp = 0;
       const std::size_t n = decodeUtf8(s, i, cp);
       if (n == 0) {  // not UTF-8: the parser's reader rejects it before classifying it
-        prev = c;
         ++i;
         continue;
       }
       const bool in_string = state == State::MultiBasic && (after_backslash || continuing);
       if (state == State::Normal || in_string) return UnsafeCodePoint{i, line, column, cp, in_string};
       after_backslash = continuing = false;
-      prev = s[i + n - 1];
       i += n;
       ++column;
       continue;
@@ -82,19 +75,48 @@ std::optional<UnsafeCodePoint> findUnsafeCodePoint(std::string_view s) {
     std::size_t step = 1;
     switch (state) {
       case State::Normal:
-        if (c == '#') {
+        if (bare && (c == ',' || c == ']' || c == '}')) bare = false;  // the value ends here
+        if (c == ' ' || c == '\t' || c == '\r' || c == '\n') {
+          // A space may go on a date as a date-time ("1979-05-27 07:32:00"): what follows
+          // is scanned as a value again. A new line outside brackets starts a key.
+          if (bare && c != '\n' && c != '\r') value_next = true;
+          if (c == '\n' && open.empty()) value_next = false;
+          bare = false;
+        } else if (c == '#') {
           state = State::Comment;
-        } else if ((c == '"' || c == '\'') && opensString(prev)) {
+          bare = false;
+        } else if (bare) {
+          // part of the bare value, quotes included
+        } else if (c == '"' || c == '\'') {
           const bool multi = quotes(c) >= 3;
           if (c == '"')
             state = multi ? State::MultiBasic : State::Basic;
           else
             state = multi ? State::MultiLiteral : State::Literal;
           step = multi ? 3 : 1;
+          value_next = false;
+        } else if (c == '=') {
+          value_next = true;
+        } else if (c == '[') {
+          if (value_next) open.push_back('[');  // an array (else a table header)
+        } else if (c == '{') {
+          open.push_back('{');
+          value_next = false;  // a key comes first
+        } else if (c == ']' || c == '}') {
+          if (!open.empty()) open.pop_back();
+          value_next = false;
+        } else if (c == ',') {
+          value_next = !open.empty() && open.back() == '[';
+        } else if (value_next) {
+          bare = true;  // the first character of a bare value
+          value_next = false;
         }
         break;
       case State::Comment:
-        if (c == '\n') state = State::Normal;
+        if (c == '\n') {
+          state = State::Normal;
+          if (open.empty()) value_next = false;  // a new line outside brackets starts a key
+        }
         break;
       case State::Basic:
         if (c == '\\' && i + 1 < s.size() && s[i + 1] != '\n') {
@@ -135,7 +157,6 @@ std::optional<UnsafeCodePoint> findUnsafeCodePoint(std::string_view s) {
         break;
     }
     for (std::size_t k = 0; k < step && i < s.size(); ++k, ++i) {
-      prev = s[i];
       if (s[i] == '\n') {
         ++line;
         column = 1;

@@ -3,12 +3,14 @@
 //
 // toml++ 3.3 reaches __builtin_unreachable (undefined behaviour) when it asks whether
 // certain non-ASCII code points are whitespace (marzer/tomlplusplus#190 and #295, fixed
-// upstream by PR #305). It asks for every code point outside strings and comments, and
-// for the one after a backslash in a multi-line basic string (line-ending backslashes);
-// while scanning a bare value it reads ahead through quotes as well.
-// Outside strings and comments a non-ASCII character is never valid TOML, so the text
-// is refused before it reaches the parser; inside such a string it could be written as
-// a \u escape instead.
+// upstream by PR #305). It asks for every code point outside strings and comments
+// (including those it reads ahead while scanning a bare value such as `1"…"`, quotes
+// and all, up to the next space, ',', ']', '}' or '#'), and for the one after a
+// backslash in a multi-line basic string (line-ending backslashes). Outside strings and
+// comments a non-ASCII character is never valid TOML, so such text is refused before it
+// reaches the parser; after a backslash in a multi-line string it could be written as a
+// \u escape instead. fuzz/fuzz_config checks both ways: no undefined behaviour left, and
+// no valid TOML refused.
 #include <cstddef>
 #include <optional>
 #include <string_view>

@@ -1,5 +1,6 @@
 // The config stage: the reference config gives the spec's numbers, and every bad
 // input is rejected with the key path and what was expected.
+#include "toml_guard.hpp"  // engine/config, internal
 #include "taxidyn/config/config.hpp"
 
 #include <gtest/gtest.h>
@@ -305,6 +306,30 @@ TEST(Validation, SyntaxErrorNamesTheLine) {
   EXPECT_EQ(e.file(), "ref.toml");
   EXPECT_EQ(e.key().rfind("line " + std::to_string(lineOf(text, "weight = =")) + ", column", 0), 0u)
       << e.what();
+}
+
+TEST(Validation, NonAsciiWhereTheTomlParserWouldMisclassifyItIsRefusedNotParsed) {
+  // toml++ 3.3 reaches undefined behaviour classifying some non-ASCII code points
+  // outside strings (engine/config/toml_guard.hpp), also inside a bare value that runs
+  // on through quotes and braces: the guard must flag those before the parser sees
+  // them. (Found by fuzz_config: the value `2.9e9|{"²…`.)
+  for (const char* bad : {"ei = 2.9e9{\"\xC2\xB2\"}", "ei = 2.9e9|\"\xC2\xB2\"", "ei = 2.9e9\xC2\xB2",
+                          "ei = [2.9e9, 1{\"\xE2\x80\x93\"]", "a = 1979-05-27 07\"\xC2\xB2\""}) {
+    const auto u = findUnsafeCodePoint(bad);
+    ASSERT_TRUE(u.has_value()) << bad;
+    EXPECT_FALSE(u->in_string) << bad;
+    EXPECT_EQ(static_cast<unsigned char>(bad[u->offset]) & 0xC0, 0xC0) << bad;  // a lead byte
+    // Through the loader: an error naming the line, never a parse of it.
+    const std::string text = edited("ei = 2.9e9", bad);
+    EXPECT_EQ(errorOf(text).key().rfind("line " + std::to_string(lineOf(text, bad)) + ", column", 0), 0u) << bad;
+  }
+  // In a comment or in a string where a value starts, the parser handles it safely.
+  for (const char* good : {"ei = 2.9e9 # EI in lbf\xC2\xB7in\xC2\xB2", "t = \"am2\xC2\xB2\"",
+                           "a = [\"\xC2\xB2\", '\xE2\x80\x93']", "b = {k = \"\xC2\xB2\"}"}) {
+    EXPECT_FALSE(findUnsafeCodePoint(good).has_value()) << good;
+  }
+  EXPECT_EQ(parseConfig(edited("ei = 2.9e9", "ei = 2.9e9 # EI in lbf\xC2\xB7in\xC2\xB2"), "ref.toml").beam.ei, 2.9e9);
+  EXPECT_EQ(errorOf(edited("type = \"am2\"", "type = \"am2\xC2\xB2\"")).key(), "runway.mat.type");
 }
 
 TEST(Validation, MagnitudeLimitIs1e50Inclusive) {
