@@ -17,6 +17,7 @@
 #include "support/alloc_counter.hpp"  // this executable's one includer: defines operator new
 #include "support/cli_helpers.hpp"
 #include "taxidyn/common/error.hpp"
+#include "taxidyn/common/format.hpp"
 #include "taxidyn/stream/sink.hpp"
 
 namespace {
@@ -510,3 +511,20 @@ TEST_P(SinkFormat, WritesDoNotAllocateInTheSteadyState) {
 }
 
 }  // namespace
+
+TEST(ChunkTime, IsTheDoubleNearestTheTrueSampleTime) {
+  // dt = 0.00025 s is not a binary fraction: n·dt drifts off the true time n/4000 by an
+  // ulp or so and prints as 0.018000000000000002. The rows carry n/4000 correctly
+  // rounded, which prints as 0.018. A step that does not divide the unit stays n·dt.
+  stream::Chunk c(8, 1, 0.00025);
+  int long_prints = 0;
+  for (long n = 0; n <= 40000; n += 8) {
+    c.first_step = n;
+    EXPECT_EQ(c.time(0), static_cast<double>(n) / 4000.0) << n;
+    long_prints += shortest(c.time(0)).size() > 6;  // t < 10 s at 0.002 s: at most "9.998"
+  }
+  EXPECT_EQ(long_prints, 0);
+  stream::Chunk odd(8, 1, 0.0003);
+  odd.first_step = 7;
+  EXPECT_EQ(odd.time(3), 10 * 0.0003);
+}
