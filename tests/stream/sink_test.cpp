@@ -73,6 +73,15 @@ class SinkFormat : public ::testing::TestWithParam<std::string> {
  protected:
   fs::path out() const { return scratch() / (GetParam() == "f64" ? "o.f64" : "o.csv"); }
   std::unique_ptr<Sink> make(const fs::path& p) const { return stream::makeSink(p.string(), GetParam()); }
+  // A run to `p` that wrote `c` (every `stride`-th row) and was abandoned: its position.
+  SinkPosition abandonedAfter(const fs::path& p, const Chunk& c, int stride) const {
+    auto s = make(p);
+    s->begin(names(2));
+    s->write(c, stride);
+    const SinkPosition pos = s->flushedPosition();
+    s->abandon();
+    return pos;
+  }
   bool f64() const { return GetParam() == "f64"; }
 };
 
@@ -174,14 +183,7 @@ TEST_P(SinkFormat, ResumeCutsToThePositionAndContinuesByteIdentically) {
 // Resumed and abandoned again before any new row: the sidecar still knows the step.
 TEST_P(SinkFormat, ResumeThenAbandonKeepsTheRows) {
   const fs::path p = out();
-  SinkPosition pos;
-  {
-    auto s = make(p);
-    s->begin(names(2));
-    s->write(chunkAt(0, 30, 2), 2);
-    pos = s->flushedPosition();
-    s->abandon();
-  }
+  const SinkPosition pos = abandonedAfter(p, chunkAt(0, 30, 2), 2);
   EXPECT_EQ(pos.rows, 15);
   const std::string before = slurp(p.string() + ".partial");
   {
@@ -204,14 +206,7 @@ TEST_P(SinkFormat, ResumeFailsOnAMissingPartialFile) {
 
 TEST_P(SinkFormat, ResumeFailsOnAShortPartialFileAndLeavesIt) {
   const fs::path p = out();
-  SinkPosition pos;
-  {
-    auto s = make(p);
-    s->begin(names(2));
-    s->write(chunkAt(0, 20, 2), 1);
-    pos = s->flushedPosition();
-    s->abandon();
-  }
+  const SinkPosition pos = abandonedAfter(p, chunkAt(0, 20, 2), 1);
   fs::resize_file(p.string() + ".partial", static_cast<std::uintmax_t>(pos.bytes / 2));
   {
     auto s = make(p);
