@@ -83,6 +83,11 @@ function(taxidyn_stage name)
 endfunction()
 
 taxidyn_stage(common taxidyn_spdlog)
+# The vector kernels give the same bits on every instruction set only if no FMA is
+# contracted into them; -fno-trapping-math (no value changes: FP exception flags are
+# never read) lets the compiler vectorize their selects.
+set_source_files_properties(engine/common/vecmath.cpp PROPERTIES
+  COMPILE_OPTIONS "-ffp-contract=off;-fno-trapping-math")
 taxidyn_stage(structure taxidyn_common)
 taxidyn_stage(runway taxidyn_common)
 taxidyn_stage(gear taxidyn_common)

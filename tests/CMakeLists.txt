@@ -15,6 +15,7 @@ function(taxidyn_test stage)
   endif()
 endfunction()
 
+taxidyn_test(common taxidyn_common)
 taxidyn_test(structure taxidyn_structure)
 taxidyn_test(runway taxidyn_runway)
 taxidyn_test(gear taxidyn_gear)

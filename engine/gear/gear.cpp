@@ -5,6 +5,7 @@
 
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
+#include "taxidyn/common/vecmath.hpp"
 
 namespace taxidyn::gear {
 
@@ -12,10 +13,18 @@ bool airExhausted(const GearParams& g, double s) {
   return !(g.piston_area * s < g.air_volume);  // also true for NaN
 }
 
+namespace {
+
+// The gas compression ratio V_0/(V_0 − A_a·s); 1 when extended past the top (s < 0),
+// where the gas stays at P_0 (and 1^n is exactly 1).
+double compression(const GearParams& g, double s) {
+  return s < 0.0 ? 1.0 : g.air_volume / (g.air_volume - g.piston_area * s);
+}
+
+}  // namespace
+
 double airForce(const GearParams& g, double s) {
-  const double f0 = g.air_pressure * g.piston_area;
-  if (s < 0.0) return f0;  // extended past the top: the gas stays at P_0
-  return f0 * std::pow(g.air_volume / (g.air_volume - g.piston_area * s), g.polytropic);
+  return g.air_pressure * g.piston_area * vm::pow(compression(g, s), g.polytropic);
 }
 
 double hydraulicForce(const GearParams& g, double sdot) {
@@ -24,7 +33,7 @@ double hydraulicForce(const GearParams& g, double sdot) {
 }
 
 double frictionForce(const GearParams& g, double sdot) {
-  return g.friction * std::tanh(sdot / g.friction_speed);
+  return g.friction * vm::tanh(sdot / g.friction_speed);
 }
 
 double stopForce(const GearParams& g, double s) {
@@ -35,6 +44,32 @@ double stopForce(const GearParams& g, double s) {
 
 StrutForce strutForce(const GearParams& g, double s, double sdot) {
   return {airForce(g, s), hydraulicForce(g, sdot), frictionForce(g, sdot), stopForce(g, s)};
+}
+
+void strutForceTotals(const GearParams* gears, int ng, const double* s, const double* sdot,
+                      double* total, int n) {
+  // The laws above, term for term, with the two transcendental functions taken for the
+  // whole batch at once (vecmath.hpp: the same bits as one at a time).
+  constexpr int kBatch = 64;
+  double ratio[kBatch], expo[kBatch], speed[kBatch], pw[kBatch], th[kBatch];
+  for (int b = 0; b < n; b += kBatch) {
+    const int m = std::min(n - b, kBatch);
+    const int g0 = b % ng;  // the gear of element b
+    for (int i = 0, g = g0; i < m; ++i, g = g + 1 == ng ? 0 : g + 1) {
+      const GearParams& gi = gears[g];
+      ratio[i] = compression(gi, s[b + i]);
+      expo[i] = gi.polytropic;
+      speed[i] = sdot[b + i] / gi.friction_speed;
+    }
+    vm::pow(ratio, expo, pw, m);
+    vm::tanh(speed, th, m);
+    for (int i = 0, g = g0; i < m; ++i, g = g + 1 == ng ? 0 : g + 1) {
+      const GearParams& gi = gears[g];
+      const StrutForce f{gi.air_pressure * gi.piston_area * pw[i], hydraulicForce(gi, sdot[b + i]),
+                         gi.friction * th[i], stopForce(gi, s[b + i])};
+      total[b + i] = f.total();
+    }
+  }
 }
 
 double tireForce(const GearParams& g, double delta, double delta_dot) {

@@ -128,44 +128,65 @@ void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& mo
   // restored from a checkpoint).
   bool stale = true;
   const int n = static_cast<int>(xs_.size());
-  for (int i = 0; i < rows; ++i, ++st.step) {
-    const double tn = static_cast<double>(st.step) * dt_;
-    // Step until the sample lies in [t0, t0 + h): at a kink the step that starts there.
-    while (!(tn < st.t0 + st.h)) {
-      dopriStep(st);
-      stale = true;
+  int nb = 0;  // samples in the strut-force batch
+  auto flush = [&] {
+    if (nb == 0) return;
+    strutForces(0, nb);
+    for (int k = 0; k < nb; ++k) {
+      for (int g = 0; g < gears(); ++g) gear.data(bat_row_[k], g) = bat_f_[k * gears() + g];
     }
-    const bool full = st.step % sel.full == 0;
-    if (!full && st.step % sel.strut != 0) continue;  // nothing asked of this sample
-    const double h = st.h;
-    if (stale) {
-      const Eigen::MatrixXd& k = st.k;
-      for (int j = 0; j < n; ++j) {
-        const double r2 = st.x(j) - st.x0(j);
-        const double r3 = h * k(j, 0) - r2;
-        cont_(j, 0) = st.x0(j);
-        cont_(j, 1) = r2;
-        cont_(j, 2) = r3;
-        cont_(j, 3) = r2 - h * k(j, 6) - r3;
-        cont_(j, 4) = h * (d1 * k(j, 0) + d3 * k(j, 2) + d4 * k(j, 3) + d5 * k(j, 4) +
-                           d6 * k(j, 5) + d7 * k(j, 6));
+    nb = 0;
+  };
+  // A fault in a step or a full sample comes after the batched samples in time: theirs,
+  // if any, is the one reported.
+  try {
+    for (int i = 0; i < rows; ++i, ++st.step) {
+      const double tn = static_cast<double>(st.step) * dt_;
+      // Step until the sample lies in [t0, t0 + h): at a kink the step that starts there.
+      while (!(tn < st.t0 + st.h)) {
+        dopriStep(st);
+        stale = true;
       }
-      stale = false;
+      const bool full = st.step % sel.full == 0;
+      if (!full && st.step % sel.strut != 0) continue;  // nothing asked of this sample
+      const double h = st.h;
+      if (stale) {
+        const Eigen::MatrixXd& k = st.k;
+        for (int j = 0; j < n; ++j) {
+          const double r2 = st.x(j) - st.x0(j);
+          const double r3 = h * k(j, 0) - r2;
+          cont_(j, 0) = st.x0(j);
+          cont_(j, 1) = r2;
+          cont_(j, 2) = r3;
+          cont_(j, 3) = r2 - h * k(j, 6) - r3;
+          cont_(j, 4) = h * (d1 * k(j, 0) + d3 * k(j, 2) + d4 * k(j, 3) + d5 * k(j, 4) +
+                             d6 * k(j, 5) + d7 * k(j, 6));
+        }
+        stale = false;
+      }
+      // Dense output at θ = (t_n − t0)/h, then the derivative on the step's pieces.
+      const double th = (tn - st.t0) / h;
+      for (int j = 0; j < n; ++j) {
+        const double* r = &cont_(j, 0);
+        xs_(j) = r[0] + th * (r[1] + (1.0 - th) * (r[2] + th * (r[3] + (1.0 - th) * r[4])));
+      }
+      if (!full) {  // the strut forces only (what drives the synthesis), in batches
+        const int ng = gears();
+        for (int g = 0; g < ng; ++g) kinematics(g, tn, xs_, bat_s_[nb * ng + g], bat_sd_[nb * ng + g]);
+        bat_t_[nb] = tn;
+        bat_row_[nb] = i;
+        if (++nb == kBatchSamples) flush();
+        continue;
+      }
+      for (int g = 0; g < gears(); ++g) piece_[g] = gearPosition(g, st.t0 + 0.5 * st.h);
+      rhs(tn, xs_, piece_.data(), work_.k1, eval_.data());
+      record(i, xs_, modal, gear);
     }
-    // Dense output at θ = (t_n − t0)/h, then the derivative on the step's pieces.
-    const double th = (tn - st.t0) / h;
-    for (int j = 0; j < n; ++j) {
-      const double* r = &cont_(j, 0);
-      xs_(j) = r[0] + th * (r[1] + (1.0 - th) * (r[2] + th * (r[3] + (1.0 - th) * r[4])));
-    }
-    if (!full) {  // the strut forces only (what drives the synthesis)
-      for (int g = 0; g < gears(); ++g) gear.data(i, g) = strut(g, tn, xs_).force;
-      continue;
-    }
-    for (int g = 0; g < gears(); ++g) piece_[g] = gearPosition(g, st.t0 + 0.5 * st.h);
-    rhs(tn, xs_, piece_.data(), work_.k1, eval_.data());
-    record(i, xs_, modal, gear);
+  } catch (const NumericalError&) {
+    flush();
+    throw;
   }
+  flush();
 }
 
 }  // namespace taxidyn::timehist

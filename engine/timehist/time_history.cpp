@@ -45,6 +45,10 @@ TimeHistory::TimeHistory(const structure::ModalModel& modes,
   piece_.assign(ng, 0.0);
   breaks_.reserve(64);
   eval_.resize(ng);
+  // kBatchSamples samples, then one slot for the right-hand side.
+  bat_t_.assign(kBatchSamples + 1, 0.0);
+  bat_row_.assign(kBatchSamples, 0);
+  for (std::vector<double>* v : {&bat_s_, &bat_sd_, &bat_f_}) v->assign((kBatchSamples + 1) * ng, 0.0);
 }
 
 TimeHistoryState TimeHistory::initialState() const {
@@ -86,7 +90,8 @@ void TimeHistory::record(int i, const Eigen::VectorXd& x, stream::Chunk& modal,
   }
 }
 
-TimeHistory::Strut TimeHistory::strut(int g, double t, const Eigen::VectorXd& x) const {
+void TimeHistory::kinematics(int g, double t, const Eigen::VectorXd& x, double& s,
+                             double& sd) const {
   const gear::GearParams& gp = gears_[g];
   // Attachment motion from the modes; stroke and rate relative to the unsprung mass.
   double za = 0.0, zad = 0.0;
@@ -95,21 +100,27 @@ TimeHistory::Strut TimeHistory::strut(int g, double t, const Eigen::VectorXd& x)
     zad += phig_(j, g) * x(p_ + j);
   }
   const int iu = 2 * p_, iv = 2 * p_ + gears();
-  const double s = s0_[g] + x(iu + g) - za;
-  const double sd = x(iv + g) - zad;
+  s = s0_[g] + x(iu + g) - za;
+  sd = x(iv + g) - zad;
   if (gear::airExhausted(gp, s)) {
     throw NumericalError(t, gp.name,
                          "stroke s = " + shortest(s) + " exhausts the air volume (A_a·s = " +
                              shortest(gp.piston_area * s) + ", V_0 = " +
                              shortest(gp.air_volume) + ")");
   }
-  const double fs = gear::strutForce(gp, s, sd).total();
-  if (!std::isfinite(fs)) {
-    throw NumericalError(t, gp.name,
-                         "non-finite strut force " + shortest(fs) + " at stroke " + shortest(s) +
-                             ", rate " + shortest(sd));
+}
+
+void TimeHistory::strutForces(int k0, int nk) {
+  const int ng = gears(), e0 = k0 * ng, n = nk * ng;
+  gear::strutForceTotals(gears_.data(), ng, &bat_s_[e0], &bat_sd_[e0], &bat_f_[e0], n);
+  for (int e = e0; e < e0 + n; ++e) {
+    if (!std::isfinite(bat_f_[e])) {
+      const gear::GearParams& gp = gears_[e % ng];
+      throw NumericalError(bat_t_[e / ng], gp.name,
+                           "non-finite strut force " + shortest(bat_f_[e]) + " at stroke " +
+                               shortest(bat_s_[e]) + ", rate " + shortest(bat_sd_[e]));
+    }
   }
-  return {s, sd, fs};
 }
 
 void TimeHistory::rhs(double t, const Eigen::VectorXd& x, const double* x_piece,
@@ -117,11 +128,17 @@ void TimeHistory::rhs(double t, const Eigen::VectorXd& x, const double* x_piece,
   ++rhs_count_;
   const int ng = gears();
   const int iu = 2 * p_, iv = 2 * p_ + ng;
+  // The right-hand side's slot of the batch, after the samples' (which may be pending).
+  constexpr int k = kBatchSamples;
+  double* const s_k = &bat_s_[k * ng];
+  double* const sd_k = &bat_sd_[k * ng];
+  bat_t_[k] = t;
+  for (int g = 0; g < ng; ++g) kinematics(g, t, x, s_k[g], sd_k[g]);
+  strutForces(k, 1);
   for (int g = 0; g < ng; ++g) {
     const gear::GearParams& gp = gears_[g];
-    const Strut st = strut(g, t, x);
     const double zu = x(iu + g), zud = x(iv + g);
-    const double s = st.s, sd = st.sd, fs = st.force;
+    const double s = s_k[g], sd = sd_k[g], fs = bat_f_[k * ng + g];
     // Tire on the runway piece under the wheel.
     const runway::ProfileSample r = runway_->evalOnPiece(gearPosition(g, t), x_piece[g]);
     const double delta = delta0_[g] + r.height - zu;

@@ -4,9 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <vector>
 
 #include "taxidyn/common/error.hpp"
 
@@ -226,6 +229,28 @@ TEST_P(BothGears, StrutForceIsTheSumOfItsComponents) {
     const double sum = air + hyd + fric + stop;
     EXPECT_NEAR(f.total(), sum, kRel * (std::abs(air) + std::abs(hyd) + std::abs(fric) +
                                         std::abs(stop)));
+  }
+}
+
+TEST(StrutForceTotals, BatchOfMixedGearsEqualsOneAtATimeToTheBit) {
+  // The time history's batched path and its one-at-a-time laws are one implementation:
+  // totals of interleaved nose/main states, across every batch length and the kernels'
+  // block boundaries, on top-out, air-spring and bottoming strokes, both rate signs.
+  const GearParams gears[2] = {noseGear(), mainGear()};
+  std::vector<double> s, sd;
+  for (int i = 0; i < 301; ++i) {
+    s.push_back(-0.5 + 11.5 * std::fmod(i * 0.6180339887498949, 1.0));  // top-out … bottomed
+    sd.push_back(30.0 * (std::fmod(i * 0.7548776662466927, 1.0) - 0.5) *
+                 std::pow(10.0, -3.0 * (i % 4)));  // rates down to 1e-8
+  }
+  for (int n : {1, 2, 3, 17, 64, 65, 128, 129, 301}) {
+    std::vector<double> total(n);
+    strutForceTotals(gears, 2, s.data(), sd.data(), total.data(), n);
+    for (int i = 0; i < n; ++i) {
+      const double one = strutForce(gears[i % 2], s[i], sd[i]).total();
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(total[i]), std::bit_cast<std::uint64_t>(one))
+          << "n " << n << " element " << i << ": " << total[i] << " vs " << one;
+    }
   }
 }
 

@@ -40,6 +40,11 @@ double hydraulicForce(const GearParams& g, double sdot);
 double frictionForce(const GearParams& g, double sdot);
 double stopForce(const GearParams& g, double s);
 StrutForce strutForce(const GearParams& g, double s, double sdot);
+// total[i] = strutForce(gears[i % ng], s[i], sdot[i]).total() for i < n, to the bit, in
+// one batch (the air spring's power and the friction's tanh vectorized across it): n
+// states of ng gears, interleaved. Requires !airExhausted at every element.
+void strutForceTotals(const GearParams* gears, int ng, const double* s, const double* sdot,
+                      double* total, int n);
 // F_t = max(0, k_t·δ + c_t·δ̇) if δ > 0, else 0 (no tension).
 double tireForce(const GearParams& g, double delta, double delta_dot);
 

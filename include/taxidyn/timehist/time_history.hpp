@@ -91,12 +91,13 @@ class TimeHistory {
   long rejectedSteps() const { return rejected_; }
 
  private:
-  // Stroke, stroke rate and strut force of gear g in state x at time t; throws
-  // NumericalError if the stroke exhausts the air volume or the force is not finite.
-  struct Strut {
-    double s, sd, force;
-  };
-  Strut strut(int g, double t, const Eigen::VectorXd& x) const;
+  // Stroke s and stroke rate sd of gear g in state x at time t; throws NumericalError
+  // if the stroke exhausts the air volume.
+  void kinematics(int g, double t, const Eigen::VectorXd& x, double& s, double& sd) const;
+  // Strut forces of batch samples k0 … k0+nk−1 (element k·gears() + g: gear g at time
+  // bat_t_[k], stroke bat_s_, rate bat_sd_) into bat_f_; throws NumericalError at the
+  // first that is not finite.
+  void strutForces(int k0, int nk);
   // ẋ at (t, x); the profile piece of gear g is the one containing x_piece[g].
   void rhs(double t, const Eigen::VectorXd& x, const double* x_piece, Eigen::VectorXd& xdot,
            GearEval* eval);
@@ -128,6 +129,12 @@ class TimeHistory {
   stream::RowMatrix cont_;         // Dopri5 dense output coefficients of the current step, n × 5
   std::vector<double> dfs_, piece_, breaks_;
   std::vector<GearEval> eval_;
+  // The strut-force batch: the samples of a step that need only the forces are gathered
+  // and evaluated together (gear::strutForceTotals); slot kBatchSamples is the
+  // right-hand side's, whose gears are evaluated together too.
+  static constexpr int kBatchSamples = 32;
+  std::vector<double> bat_t_, bat_s_, bat_sd_, bat_f_;
+  std::vector<int> bat_row_;                      // chunk row of each batched sample
   long rhs_count_ = 0;
   long split_count_ = 0;
   long accepted_ = 0, rejected_ = 0;
