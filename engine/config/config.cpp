@@ -278,10 +278,12 @@ AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam
   const Integrator integrators[] = {Integrator::Rk4, Integrator::Dopri5};
   a.integrator = integrators[r.choice("integrator", {"rk4", "dopri5"},
                                       a.integrator == Integrator::Rk4 ? 0 : 1)];
-  a.tolerance = r.real("tolerance", {Sign::Positive, "-"}, a.tolerance);
-  if (a.tolerance >= 1e-2 || a.tolerance < 1e-14)
-    r.fail("tolerance", r.seen("tolerance", a.tolerance),
-           "a relative tolerance 1e-14 <= tolerance < 1e-2 (tighter is below double precision)");
+  if (r.has("tolerance")) {
+    a.tolerance = r.real("tolerance", {Sign::Positive, "-"}, a.tolerance);
+    if (a.tolerance >= 1e-2 || a.tolerance < 1e-14)
+      r.fail("tolerance", r.seen("tolerance", a.tolerance),
+             "a relative tolerance 1e-14 <= tolerance < 1e-2 (tighter is below double precision)");
+  }
   a.response_bound = r.real("response_bound", {Sign::Positive, "output units"}, a.response_bound);
   r.finish();
   return a;

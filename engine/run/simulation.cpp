@@ -43,6 +43,18 @@ const char* gearUnit(loads::GearQuantity q) {
 // short ones (the chunks stay in cache; 128 samples: 20 % less CPU than 1024 on the
 // reference); the FFT path's transforms cost less per sample in long ones.
 constexpr int kShortWindow = 128, kFftWindow = 1024;
+// Default dopri5 tolerances. The direct method's error is the integrator's: 1e-8 puts
+// it at 3.3e-6 % of range, RK4's at the same dt. The hybrid's time history only feeds
+// the synthesis, whose first-order hold of the strut forces costs 6.0e-4 % of range at
+// the default dt: 1e-7 keeps the integrator's share at 2.8e-5 % (a twentieth) and the
+// hybrid's error against the converged answer unchanged (docs/verification.md), for
+// 36 % fewer steps.
+constexpr double kDirectTolerance = 1e-8, kHybridTolerance = 1e-7;
+
+double toleranceInUse(const config::AnalysisParams& a) {
+  if (a.tolerance > 0) return a.tolerance;
+  return a.method == config::Method::Hybrid ? kHybridTolerance : kDirectTolerance;
+}
 
 // Auto: the cheaper backend by a flop model per sample (calibrated by bench/):
 // the recurrence costs every mode, the FFT path only the modes that outlive a window
@@ -69,7 +81,7 @@ timehist::IntegratorParams integratorParams(const config::AnalysisParams& a) {
   timehist::IntegratorParams ip;
   ip.scheme = a.integrator == config::Integrator::Dopri5 ? timehist::Scheme::Dopri5
                                                           : timehist::Scheme::Rk4;
-  ip.tolerance = a.tolerance;
+  ip.tolerance = toleranceInUse(a);
   return ip;
 }
 
@@ -127,6 +139,7 @@ Simulation::Simulation(const Model& model)
   const int ng = static_cast<int>(cfg.gears.size());
   if (hybrid_) backend_ = chooseBackend(cfg.analysis.synth, load_modes_, ng, loads_.channels(), cfg.analysis);
   a_ = cfg.analysis;
+  a_.tolerance = toleranceInUse(a_);
   if (a_.window == 0) a_.window = hybrid_ && backend_ == synth::Backend::Fft ? kFftWindow : kShortWindow;
   const int w = a_.window;
   const int pl = load_modes_.modes();

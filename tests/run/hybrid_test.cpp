@@ -226,3 +226,28 @@ TEST(Hybrid, WindowDefaultsByBackendAndAnExplicitOneIsKept) {
   EXPECT_EQ(window({"analysis.synth=fft", "analysis.window=300"}).first, 300);
   EXPECT_EQ(window({"analysis.method=time-history"}).first, 128);
 }
+
+TEST(Hybrid, DefaultToleranceKeepsTheIntegratorWellBelowTheHoldError) {
+  // The hybrid's default dopri5 tolerance (1e-7, looser than the direct method's 1e-8)
+  // is justified only if its integration error stays small beside the error the
+  // synthesis makes anyway, its first-order hold: O(dt²), estimated by Richardson from
+  // dt and dt/2. The integration error: the default against a tolerance of 1e-11.
+  const auto tolerance = [](const std::vector<std::string>& sets) {
+    const run::Model model = run::buildModel(taxidyn::testing::referenceConfig(sets));
+    return run::Simulation(model).tolerance();
+  };
+  EXPECT_EQ(tolerance({}), 1e-7);
+  EXPECT_EQ(tolerance({"analysis.method=time-history"}), 1e-8);
+  EXPECT_EQ(tolerance({"analysis.tolerance=3e-9"}), 3e-9);
+  EXPECT_EQ(tolerance({"analysis.method=time-history", "analysis.tolerance=3e-6"}), 3e-6);
+
+  const MemorySink def = runSets(hybrid({}));
+  const MemorySink tight = runSets(hybrid({"analysis.tolerance=1e-11"}));
+  const MemorySink half = runSets(hybrid({"analysis.dt=0.000125", "analysis.tolerance=1e-11"}));
+  const double integration = maxRelDiff(tight, def);
+  const double hold = maxRelDiff(tight, half) * 4.0 / 3.0;  // error of the dt run, Richardson
+  std::printf("hybrid 8/14, default tolerance: integration error %.3e, hold error %.3e of range (ratio %.3f)\n",
+              integration, hold, integration / hold);
+  EXPECT_LT(integration, 0.1 * hold);
+  EXPECT_GT(hold, 1e-6);  // the hold error is what it is at this dt (6e-6 of range)
+}

@@ -34,7 +34,7 @@ struct AnalysisParams {
   int window = 0;           // samples per window / chunk [-], ≥ 16; 0: by backend (run::Simulation)
   SynthChoice synth = SynthChoice::Auto;  // synthesis backend of the hybrid
   Integrator integrator = Integrator::Dopri5;  // scheme of the time history
-  double tolerance = 1e-8;  // dopri5: relative local error per step [-]
+  double tolerance = 0;     // dopri5: relative local error per step [-]; 0: by method (run::Simulation)
   double response_bound = 1e12;  // sanity bound on |every output value|; beyond it the run stops (exit 3)
 };
 

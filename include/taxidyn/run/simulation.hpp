@@ -65,6 +65,8 @@ class Simulation {
   synth::Backend synthBackend() const { return backend_; }
   // Samples per window: the config's, or the backend's default.
   int window() const { return a_.window; }
+  // Relative tolerance of the adaptive time history: the config's, or the method's default.
+  double tolerance() const { return a_.tolerance; }
 
   SimulationState initialState() const;
   // Counters so far (steps and rows of this process's windows), with the given wall time.
