@@ -37,7 +37,7 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
   k_ = p_.omega.cwiseProduct(p_.omega);
   minv_ = p_.gen_mass.cwiseInverse();
   f_.setZero(p_.window, m_);
-  xr_.setZero(2, m_);
+  xr_.setZero(m_, 2);
   // Flat copies for the per-sample loops: coefficients by kind, participation by mode.
   coef_.assign(8 * static_cast<size_t>(m_), 0.0);
   for (int j = 0; j < m_; ++j) {
@@ -187,35 +187,51 @@ void Synth::process(SynthState& st, const stream::Chunk& u, stream::Chunk& out,
   st.step += rows;
 }
 
+namespace {
+
+// Every mode one step of its exact first-order-hold recurrence: [q v] ← A·[q v] + B0·f0
+// + B1·f1, coefficients c by kind (A00 A01 A10 A11 B0q B0v B1q B1v, m each). Each mode's
+// arithmetic is the same in every lane (no FMA is contracted without -mfma), so the
+// AVX2 clone and the baseline give the same bits.
+#if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void stepModes(int m, const double* __restrict c, const double* __restrict f0,
+               const double* __restrict f1, double* __restrict q, double* __restrict v) {
+  const double *a00 = c, *a01 = c + m, *a10 = c + 2 * m, *a11 = c + 3 * m;
+  const double *b0q = c + 4 * m, *b0v = c + 5 * m, *b1q = c + 6 * m, *b1v = c + 7 * m;
+  for (int j = 0; j < m; ++j) {
+    const double x0 = q[j], x1 = v[j];
+    q[j] = a00[j] * x0 + a01[j] * x1 + b0q[j] * f0[j] + b1q[j] * f1[j];
+    v[j] = a10[j] * x0 + a11[j] * x1 + b0v[j] * f0[j] + b1v[j] * f1[j];
+  }
+}
+
+}  // namespace
+
 void Synth::processRecurrence(SynthState& st, int rows, stream::Chunk& out, int every) {
   // The first sample: at rest at the start of the run, else one step from the carry.
   for (int j = 0; j < m_; ++j) {
     const ModeRecurrence& r = rec_[j];
-    xr_.col(j) = st.step > 0 ? Eigen::Vector2d(r.a * st.x.col(j) + r.b0 * st.f(j) + r.b1 * f_(0, j))
-                             : Eigen::Vector2d::Zero();
+    const Eigen::Vector2d x = st.step > 0 ? Eigen::Vector2d(r.a * st.x.col(j) + r.b0 * st.f(j) + r.b1 * f_(0, j))
+                                          : Eigen::Vector2d::Zero();
+    xr_.row(j) = x.transpose();
   }
   // Sample by sample (the chunks are row-major), every mode one step.
-  const double *a00 = &coef_[0], *a01 = a00 + m_, *a10 = a01 + m_, *a11 = a10 + m_;
-  const double *b0q = a11 + m_, *b0v = b0q + m_, *b1q = b0v + m_, *b1v = b1q + m_;
-  double* xq = &xr_(0, 0);  // xr_ is 2 × m column-major: q at 2j, q̇ at 2j+1
+  double* q = &xr_(0, 0);  // xr_ is m × 2 column-major: the q's, then the q̇'s
+  double* v = &xr_(0, 1);
   int next = out.firstRowOf(every);  // the next row asked for
   for (int i = 0;; ++i) {
     if (i == next || i + 1 == rows) {
-      double* q = &out.data(i, 0);
+      double* row = &out.data(i, 0);
       for (int j = 0; j < m_; ++j) {
-        q[j] = xq[2 * j];
-        q[m_ + j] = xq[2 * j + 1];
+        row[j] = q[j];
+        row[m_ + j] = v[j];
       }
       if (i == next) next += every;
     }
     if (i + 1 == rows) break;
-    const double* f0 = &f_(i, 0);
-    const double* f1 = &f_(i + 1, 0);
-    for (int j = 0; j < m_; ++j) {
-      const double x0 = xq[2 * j], x1 = xq[2 * j + 1];
-      xq[2 * j] = a00[j] * x0 + a01[j] * x1 + b0q[j] * f0[j] + b1q[j] * f1[j];
-      xq[2 * j + 1] = a10[j] * x0 + a11[j] * x1 + b0v[j] * f0[j] + b1v[j] * f1[j];
-    }
+    stepModes(m_, coef_.data(), &f_(i, 0), &f_(i + 1, 0), q, v);
   }
 }
 

@@ -80,7 +80,7 @@ class Synth {
   std::vector<ModeRecurrence> rec_;
   Eigen::VectorXd c_, k_, minv_;  // 2ζω, ω², 1/M
   stream::RowMatrix f_;           // window × modes: modal forces of the current window
-  Eigen::MatrixXd xr_;            // 2 × modes: the recurrence's running state
+  Eigen::MatrixXd xr_;            // modes × 2: the recurrence's running state (q, q̇)
   std::vector<double> coef_;      // 8 × modes: A00 A01 A10 A11 B0q B0v B1q B1v, by kind
   std::vector<double> pf_;        // modes × inputs, row-major participation
   // FFT backend: size n_ ≥ 2·window, spectra of the truncated impulse responses.
