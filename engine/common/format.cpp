@@ -4,10 +4,11 @@
 
 namespace taxidyn {
 
+char* writeShortest(char* p, double v) noexcept { return std::to_chars(p, p + 32, v).ptr; }
+
 void appendShortest(std::string& out, double v) {
   char buf[32];
-  auto res = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, res.ptr);
+  out.append(buf, writeShortest(buf, v));
 }
 
 std::string shortest(double v) {

@@ -1,49 +1,72 @@
+#include <stdexcept>
+#include <string>
+
 #include "taxidyn/common/format.hpp"
 #include "taxidyn/stream/sink.hpp"
 
 namespace taxidyn::stream {
 
-CsvSink::CsvSink(std::string path) : file_(std::move(path)) {
-  buf_.reserve(2 * OutputFile::kBufferBytes);
-}
+namespace {
+
+// The longest shortest round-trip double: "-2.2250738585072014e-308".
+constexpr size_t kNumberChars = 24;
+
+}  // namespace
+
+CsvSink::CsvSink(std::string path) : file_(std::move(path)) {}
 
 CsvSink::~CsvSink() = default;  // the file removes its partial name unless finished or kept
+
+void CsvSink::allocate(size_t columns) {
+  columns_ = columns;
+  // A whole row always fits behind a buffer that is not yet due for writing.
+  cap_ = OutputFile::kBufferBytes + columns * (kNumberChars + 1) + 1 + 8;  // + 8: writeShortest may use 32
+  buf_ = std::make_unique<char[]>(cap_);
+  used_ = 0;
+}
 
 void CsvSink::begin(const std::vector<std::string>& names) {
   file_.create();
   rows_ = 0;
-  buf_ += "time";
+  allocate(names.size() + 1);
+  std::string header = "time";
   for (const std::string& n : names) {
-    buf_ += ',';
-    buf_ += n;
+    header += ',';
+    header += n;
   }
-  buf_ += '\n';
+  header += '\n';
+  file_.write(header.data(), header.size());
 }
 
 void CsvSink::resume(const std::vector<std::string>& names, const SinkPosition& pos) {
-  (void)names;  // the header is in the file already
-  file_.reopen(pos.bytes);
+  file_.reopen(pos.bytes);  // the header is in the file already
   rows_ = pos.rows;
+  allocate(names.size() + 1);
 }
 
 void CsvSink::write(const Chunk& chunk, int stride) {
-  for (int i = 0; i < chunk.rows; ++i) {
-    const long step = chunk.first_step + i;
-    if (step % stride != 0) continue;
-    appendShortest(buf_, chunk.time(i));
+  if (static_cast<size_t>(chunk.columns()) + 1 != columns_) {
+    throw std::logic_error("CsvSink: a chunk of " + std::to_string(chunk.columns()) +
+                           " channels for a file of " + std::to_string(columns_ - 1));
+  }
+  for (int i = chunk.firstRowOf(stride); i < chunk.rows; i += stride) {
+    char* p = buf_.get() + used_;
+    p = writeShortest(p, chunk.time(i));
+    const double* row = &chunk.data(i, 0);
     for (int c = 0; c < chunk.columns(); ++c) {
-      buf_ += ',';
-      appendShortest(buf_, chunk.data(i, c));
+      *p++ = ',';
+      p = writeShortest(p, row[c]);
     }
-    buf_ += '\n';
+    *p++ = '\n';
+    used_ = static_cast<size_t>(p - buf_.get());
     ++rows_;
-    if (buf_.size() >= OutputFile::kBufferBytes) flush();
+    if (used_ >= OutputFile::kBufferBytes) flush();
   }
 }
 
 void CsvSink::flush() {
-  file_.write(buf_.data(), buf_.size());
-  buf_.clear();
+  file_.write(buf_.get(), used_);
+  used_ = 0;
 }
 
 SinkPosition CsvSink::flushedPosition() {
@@ -62,7 +85,7 @@ void CsvSink::abandon() noexcept {
   try {
     flush();
   } catch (...) {
-    buf_.clear();  // what could not be written is lost; the partial file holds the rest
+    used_ = 0;  // what could not be written is lost; the partial file holds the rest
   }
   file_.keep();
 }

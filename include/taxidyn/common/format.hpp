@@ -4,7 +4,10 @@
 
 namespace taxidyn {
 
-// Appends the shortest decimal string that reads back as exactly `v`.
+// Writes the shortest decimal string that reads back as exactly `v` at p (at most 24
+// characters, no terminator) and returns its end.
+char* writeShortest(char* p, double v) noexcept;
+// Appends it to out.
 void appendShortest(std::string& out, double v);
 // The same as a new string.
 std::string shortest(double v);

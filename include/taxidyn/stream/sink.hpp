@@ -93,9 +93,12 @@ class CsvSink : public Sink {
 
  private:
   void flush();
+  void allocate(size_t columns);  // the row buffer, for rows of `columns` numbers
   OutputFile file_;
-  std::string buf_;  // text of rows not yet written
-  long rows_ = 0;    // rows written [-]
+  std::unique_ptr<char[]> buf_;  // text of rows not yet written: used_ of cap_ bytes
+  size_t cap_ = 0, used_ = 0;
+  size_t columns_ = 0;           // numbers per row, time included [-]
+  long rows_ = 0;                // rows written [-]
 };
 
 // Raw float64, little-endian, no header: rows of [time, channels...] in <path>, so
