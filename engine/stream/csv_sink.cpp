@@ -8,7 +8,8 @@ namespace taxidyn::stream {
 
 namespace {
 
-// The longest shortest round-trip double: "-2.2250738585072014e-308".
+// What writeShortest may use per number: the longest text ("-2.2250738585072014e-308")
+// and its scratch, both 24 bytes.
 constexpr size_t kNumberChars = 24;
 
 }  // namespace
@@ -20,7 +21,7 @@ CsvSink::~CsvSink() = default;  // the file removes its partial name unless fini
 void CsvSink::allocate(size_t columns) {
   columns_ = columns;
   // A whole row always fits behind a buffer that is not yet due for writing.
-  cap_ = OutputFile::kBufferBytes + columns * (kNumberChars + 1) + 1 + 8;  // + 8: writeShortest may use 32
+  cap_ = OutputFile::kBufferBytes + columns * (kNumberChars + 1) + 1;
   buf_ = std::make_unique<char[]>(cap_);
   used_ = 0;
 }

@@ -2,12 +2,11 @@
 // Shortest round-trip decimal formatting for numbers printed for machines.
 #include <string>
 
+#include "taxidyn/common/shortest.hpp"  // writeShortest(char*, double)
+
 namespace taxidyn {
 
-// Writes the shortest decimal string that reads back as exactly `v` at p (at most 24
-// characters, no terminator) and returns its end.
-char* writeShortest(char* p, double v) noexcept;
-// Appends it to out.
+// Appends the shortest decimal string that reads back as exactly `v` (writeShortest).
 void appendShortest(std::string& out, double v);
 // The same as a new string.
 std::string shortest(double v);
