@@ -10,3 +10,6 @@ add_executable(synth_bench synth_bench.cpp)
 target_link_libraries(synth_bench PRIVATE taxidyn_synth taxidyn_run benchmark::benchmark)
 # The full runs read configs/ from the source tree.
 target_compile_definitions(synth_bench PRIVATE TAXIDYN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(kernels_bench kernels_bench.cpp)
+target_link_libraries(kernels_bench PRIVATE taxidyn_gear taxidyn_common benchmark::benchmark)
