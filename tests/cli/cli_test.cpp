@@ -20,7 +20,7 @@ fs::path scratch() { return taxidyn::testing::scratchDir("taxidyn_cli_"); }
 // `taxidyn <args>`, its stdout and stderr captured in the test's scratch directory.
 Result cli(const std::string& args) { return taxidyn::testing::runTaxidyn(scratch(), args); }
 
-std::string reference() { return std::string(TAXIDYN_SOURCE_DIR) + "/configs/reference-beam-am2.toml"; }
+std::string reference() { return taxidyn::testing::referenceConfigFile(); }
 
 // The reference config with one line replaced (or removed when `to` is empty).
 fs::path editedConfig(const std::string& from, const std::string& to) {

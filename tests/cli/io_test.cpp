@@ -27,7 +27,7 @@ using taxidyn::testing::SmallTmpfs;
 fs::path scratch() { return taxidyn::testing::scratchDir("taxidyn_io_"); }
 
 std::string binary() { return TAXIDYN_BINARY; }
-std::string reference() { return std::string(TAXIDYN_SOURCE_DIR) + "/configs/reference-beam-am2.toml"; }
+std::string reference() { return taxidyn::testing::referenceConfigFile(); }
 
 struct Result {
   int status;       // exit status of the shell script

@@ -25,7 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 using taxidyn::testing::slurp;
 
-std::string reference() { return std::string(TAXIDYN_SOURCE_DIR) + "/configs/reference-beam-am2.toml"; }
+std::string reference() { return taxidyn::testing::referenceConfigFile(); }
 
 fs::path scratch() { return taxidyn::testing::scratchDir("taxidyn_resume_"); }
 

@@ -15,6 +15,12 @@
 
 namespace taxidyn::testing {
 
+// configs/reference-beam-am2.toml of the source tree. A path join, not string + literal:
+// GCC 12's -Wstringop-overread misreads the latter once inlined (a false positive).
+inline std::string referenceConfigFile() {
+  return (std::filesystem::path(TAXIDYN_SOURCE_DIR) / "configs" / "reference-beam-am2.toml").string();
+}
+
 // The whole file, byte for byte (binary mode: no newline translation); "" if unreadable.
 inline std::string slurp(const std::filesystem::path& p) {
   std::ifstream f(p, std::ios::binary);

@@ -10,7 +10,8 @@
 namespace taxidyn::testing {
 
 inline std::string referenceConfigPath() {
-  return std::string(TAXIDYN_SOURCE_DIR) + "/configs/reference-beam-am2.toml";
+  std::string p = TAXIDYN_SOURCE_DIR;  // not string + literal: see cli_helpers.hpp
+  return p += "/configs/reference-beam-am2.toml";
 }
 
 inline config::RunConfig referenceConfig(const std::vector<std::string>& sets = {}) {
