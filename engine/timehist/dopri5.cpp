@@ -131,11 +131,19 @@ void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& mo
   int nb = 0;  // samples in the strut-force batch
   auto flush = [&] {
     if (nb == 0) return;
-    strutForces(0, nb);
-    for (int k = 0; k < nb; ++k) {
-      for (int g = 0; g < gears(); ++g) gear.data(bat_row_[k], g) = bat_f_[k * gears() + g];
+    const int count = nb;
+    nb = 0;  // a fault below leaves the batch empty
+    strutForces(0, count);
+    for (int k = 0; k < count; ++k) {  // in time order, so the first fault is reported
+      checkStrutForces(k);
+      if (bat_full_[k]) {
+        xs_ = bat_x_.col(k);
+        rhsWithStrutForces(k, xs_, &bat_piece_[static_cast<size_t>(k) * gears()], work_.k1, eval_.data());
+        record(bat_row_[k], xs_, modal, gear);
+      } else {
+        for (int g = 0; g < gears(); ++g) gear.data(bat_row_[k], g) = bat_f_[k * gears() + g];
+      }
     }
-    nb = 0;
   };
   // A fault in a step or a full sample comes after the batched samples in time: theirs,
   // if any, is the one reported.
@@ -170,17 +178,20 @@ void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& mo
         const double* r = &cont_(j, 0);
         xs_(j) = r[0] + th * (r[1] + (1.0 - th) * (r[2] + th * (r[3] + (1.0 - th) * r[4])));
       }
-      if (!full) {  // the strut forces only (what drives the synthesis), in batches
-        const int ng = gears();
-        for (int g = 0; g < ng; ++g) kinematics(g, tn, xs_, bat_s_[nb * ng + g], bat_sd_[nb * ng + g]);
-        bat_t_[nb] = tn;
-        bat_row_[nb] = i;
-        if (++nb == kBatchSamples) flush();
-        continue;
+      // The strut forces of the sample into the batch. A full sample (the derivative and
+      // every gear quantity recorded) keeps its state and the step's runway pieces for
+      // the rest of the right-hand side, done with the batch.
+      const int ng = gears();
+      for (int g = 0; g < ng; ++g) kinematics(g, tn, xs_, bat_s_[nb * ng + g], bat_sd_[nb * ng + g]);
+      bat_t_[nb] = tn;
+      bat_row_[nb] = i;
+      bat_full_[nb] = full;
+      if (full) {
+        bat_x_.col(nb) = xs_;
+        for (int g = 0; g < ng; ++g)
+          bat_piece_[static_cast<size_t>(nb) * ng + g] = gearPosition(g, st.t0 + 0.5 * st.h);
       }
-      for (int g = 0; g < gears(); ++g) piece_[g] = gearPosition(g, st.t0 + 0.5 * st.h);
-      rhs(tn, xs_, piece_.data(), work_.k1, eval_.data());
-      record(i, xs_, modal, gear);
+      if (++nb == kBatchSamples) flush();
     }
   } catch (const NumericalError&) {
     flush();

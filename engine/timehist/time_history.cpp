@@ -48,6 +48,9 @@ TimeHistory::TimeHistory(const structure::ModalModel& modes,
   // kBatchSamples samples, then one slot for the right-hand side.
   bat_t_.assign(kBatchSamples + 1, 0.0);
   bat_row_.assign(kBatchSamples, 0);
+  bat_full_.assign(kBatchSamples, 0);
+  bat_x_.setZero(n, kBatchSamples);
+  bat_piece_.assign(static_cast<size_t>(kBatchSamples) * ng, 0.0);
   for (std::vector<double>* v : {&bat_s_, &bat_sd_, &bat_f_}) v->assign((kBatchSamples + 1) * ng, 0.0);
 }
 
@@ -111,12 +114,16 @@ void TimeHistory::kinematics(int g, double t, const Eigen::VectorXd& x, double& 
 }
 
 void TimeHistory::strutForces(int k0, int nk) {
-  const int ng = gears(), e0 = k0 * ng, n = nk * ng;
-  gear::strutForceTotals(gears_.data(), ng, &bat_s_[e0], &bat_sd_[e0], &bat_f_[e0], n);
-  for (int e = e0; e < e0 + n; ++e) {
+  const int ng = gears(), e0 = k0 * ng;
+  gear::strutForceTotals(gears_.data(), ng, &bat_s_[e0], &bat_sd_[e0], &bat_f_[e0], nk * ng);
+}
+
+void TimeHistory::checkStrutForces(int k) const {
+  const int ng = gears();
+  for (int e = k * ng; e < (k + 1) * ng; ++e) {
     if (!std::isfinite(bat_f_[e])) {
       const gear::GearParams& gp = gears_[e % ng];
-      throw NumericalError(bat_t_[e / ng], gp.name,
+      throw NumericalError(bat_t_[k], gp.name,
                            "non-finite strut force " + shortest(bat_f_[e]) + " at stroke " +
                                shortest(bat_s_[e]) + ", rate " + shortest(bat_sd_[e]));
     }
@@ -125,16 +132,23 @@ void TimeHistory::strutForces(int k0, int nk) {
 
 void TimeHistory::rhs(double t, const Eigen::VectorXd& x, const double* x_piece,
                       Eigen::VectorXd& xdot, GearEval* eval) {
+  // The right-hand side's slot of the batch, after the samples' (which may be pending).
+  constexpr int k = kBatchSamples;
+  bat_t_[k] = t;
+  for (int g = 0; g < gears(); ++g) kinematics(g, t, x, bat_s_[k * gears() + g], bat_sd_[k * gears() + g]);
+  strutForces(k, 1);
+  checkStrutForces(k);
+  rhsWithStrutForces(k, x, x_piece, xdot, eval);
+}
+
+void TimeHistory::rhsWithStrutForces(int k, const Eigen::VectorXd& x, const double* x_piece,
+                                     Eigen::VectorXd& xdot, GearEval* eval) {
   ++rhs_count_;
   const int ng = gears();
   const int iu = 2 * p_, iv = 2 * p_ + ng;
-  // The right-hand side's slot of the batch, after the samples' (which may be pending).
-  constexpr int k = kBatchSamples;
-  double* const s_k = &bat_s_[k * ng];
-  double* const sd_k = &bat_sd_[k * ng];
-  bat_t_[k] = t;
-  for (int g = 0; g < ng; ++g) kinematics(g, t, x, s_k[g], sd_k[g]);
-  strutForces(k, 1);
+  const double t = bat_t_[k];
+  const double* const s_k = &bat_s_[k * ng];
+  const double* const sd_k = &bat_sd_[k * ng];
   for (int g = 0; g < ng; ++g) {
     const gear::GearParams& gp = gears_[g];
     const double zu = x(iu + g), zud = x(iv + g);

@@ -95,9 +95,14 @@ class TimeHistory {
   // if the stroke exhausts the air volume.
   void kinematics(int g, double t, const Eigen::VectorXd& x, double& s, double& sd) const;
   // Strut forces of batch samples k0 … k0+nk−1 (element k·gears() + g: gear g at time
-  // bat_t_[k], stroke bat_s_, rate bat_sd_) into bat_f_; throws NumericalError at the
-  // first that is not finite.
+  // bat_t_[k], stroke bat_s_, rate bat_sd_) into bat_f_.
   void strutForces(int k0, int nk);
+  // Throws NumericalError if a strut force of batch sample k is not finite.
+  void checkStrutForces(int k) const;
+  // The right-hand side at batch sample k (time, strokes, rates and strut forces in the
+  // batch; state x): what rhs() does after the strut forces, with the same arithmetic.
+  void rhsWithStrutForces(int k, const Eigen::VectorXd& x, const double* x_piece,
+                          Eigen::VectorXd& xdot, GearEval* eval);
   // ẋ at (t, x); the profile piece of gear g is the one containing x_piece[g].
   void rhs(double t, const Eigen::VectorXd& x, const double* x_piece, Eigen::VectorXd& xdot,
            GearEval* eval);
@@ -135,6 +140,9 @@ class TimeHistory {
   static constexpr int kBatchSamples = 32;
   std::vector<double> bat_t_, bat_s_, bat_sd_, bat_f_;
   std::vector<int> bat_row_;                      // chunk row of each batched sample
+  std::vector<char> bat_full_;                    // whether it is a full sample (rhs, record)
+  Eigen::MatrixXd bat_x_;                         // a full sample's dense-output state (n × batch)
+  std::vector<double> bat_piece_;                 // and its runway pieces (gears per sample)
   long rhs_count_ = 0;
   long split_count_ = 0;
   long accepted_ = 0, rejected_ = 0;
