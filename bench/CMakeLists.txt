@@ -12,4 +12,5 @@ target_link_libraries(synth_bench PRIVATE taxidyn_synth taxidyn_run benchmark::b
 target_compile_definitions(synth_bench PRIVATE TAXIDYN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(kernels_bench kernels_bench.cpp)
-target_link_libraries(kernels_bench PRIVATE taxidyn_gear taxidyn_common benchmark::benchmark)
+target_link_libraries(kernels_bench PRIVATE taxidyn_config taxidyn_gear taxidyn_common benchmark::benchmark)
+target_compile_definitions(kernels_bench PRIVATE TAXIDYN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -7,10 +7,12 @@
 #include <charconv>
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "taxidyn/common/shortest.hpp"
 #include "taxidyn/common/vecmath.hpp"
+#include "taxidyn/config/config.hpp"
 #include "taxidyn/gear/gear.hpp"
 
 namespace {
@@ -32,55 +34,42 @@ std::vector<double> csvLikeValues() {
   return v;
 }
 
-void BM_Format_to_chars(benchmark::State& state) {
+// The CSV's numbers written comma-separated into a buffer by `write(p, v)` → end.
+template <typename Write>
+void formatBenchmark(benchmark::State& state, Write write) {
   const std::vector<double> v = csvLikeValues();
   std::vector<char> buf(kNumbers * 26);
   for (auto _ : state) {
     char* p = buf.data();
     for (double x : v) {
-      p = std::to_chars(p, p + 32, x).ptr;
+      p = write(p, x);
       *p++ = ',';
     }
     benchmark::DoNotOptimize(p);
   }
   state.counters["per_number"] = perItem(kNumbers);
+}
+
+void BM_Format_to_chars(benchmark::State& state) {
+  formatBenchmark(state, [](char* p, double x) { return std::to_chars(p, p + 32, x).ptr; });
 }
 BENCHMARK(BM_Format_to_chars);
 
 void BM_Format_writeShortest(benchmark::State& state) {
-  const std::vector<double> v = csvLikeValues();
-  std::vector<char> buf(kNumbers * 26);
-  for (auto _ : state) {
-    char* p = buf.data();
-    for (double x : v) {
-      p = taxidyn::writeShortest(p, x);
-      *p++ = ',';
-    }
-    benchmark::DoNotOptimize(p);
-  }
-  state.counters["per_number"] = perItem(kNumbers);
+  formatBenchmark(state, [](char* p, double x) { return taxidyn::writeShortest(p, x); });
 }
 BENCHMARK(BM_Format_writeShortest);
 
-taxidyn::gear::GearParams referenceNose() {
-  taxidyn::gear::GearParams g;
-  g.piston_area = 10;
-  g.air_volume = 120;
-  g.air_pressure = 630;
-  g.polytropic = 1.1;
-  g.stroke_max = 10;
-  g.orifice_compression = 0.8;
-  g.orifice_extension = 3.2;
-  g.friction = 300;
-  g.friction_speed = 1.0;
-  g.stop_stiffness = 1.0e6;
-  return g;
+// The reference config's gears (nose, main).
+std::vector<taxidyn::gear::GearParams> referenceGears() {
+  return taxidyn::config::loadConfig(std::string(TAXIDYN_SOURCE_DIR) + "/configs/reference-beam-am2.toml", {})
+      .gears;
 }
 
 // Strut force totals of 64 states of two gears: arg 0 one state at a time (the
 // right-hand side's pattern), arg 1 all in one batch (the sample path's).
 void BM_StrutForces(benchmark::State& state) {
-  const taxidyn::gear::GearParams gears[2] = {referenceNose(), referenceNose()};
+  const std::vector<taxidyn::gear::GearParams> gears = referenceGears();
   constexpr int n = 64;
   std::vector<double> s(n), sd(n), f(n);
   for (int i = 0; i < n; ++i) {
@@ -90,7 +79,7 @@ void BM_StrutForces(benchmark::State& state) {
   const bool batch = state.range(0) == 1;
   for (auto _ : state) {
     if (batch) {
-      taxidyn::gear::strutForceTotals(gears, 2, s.data(), sd.data(), f.data(), n);
+      taxidyn::gear::strutForceTotals(gears.data(), 2, s.data(), sd.data(), f.data(), n);
     } else {
       for (int i = 0; i < n; ++i) f[i] = taxidyn::gear::strutForce(gears[i % 2], s[i], sd[i]).total();
     }

@@ -108,6 +108,24 @@ inline Decimal withoutTrailingZeros(u64 d, int e, int whole) {
   return {d, e, n, whole};
 }
 
+// 4v / 10^k = 4c·2^q·10^-k as the product (c << (s + 2))·g, and 2·2^s·g (half the
+// interval's width), both in three words: top (the integer part), mid, low. One
+// multiplication; the width is a shift of the table entry.
+struct Scaled {
+  u128 vHigh;  // top, mid
+  u64 vLow;
+  u128 upHigh;
+  u64 upLow;
+};
+inline Scaled scaled(u64 c, int s, const Pow10& g) {
+  const u64 x = c << (s + 2);
+  const u128 lo = static_cast<u128>(g.lo) * x;
+  const int up = s + 1;  // 2 ... 5
+  return {static_cast<u128>(g.hi) * x + static_cast<u64>(lo >> 64), static_cast<u64>(lo),
+          (static_cast<u128>(g.hi >> (64 - up)) << 64) | (g.hi << up) | (g.lo >> (64 - up)),
+          g.lo << up};
+}
+
 // Schubfach for v = c·2^q > 0, every case. Asymmetric: c = 2^52 above the smallest
 // exponent, where the interval below v is half as wide as above. (length and whole are
 // right for normal v only; writeUncommon works them out for subnormals.)
@@ -117,17 +135,11 @@ template <bool kAsymmetric>
   const Pow10& g = kPow10[-k - kMinE];
   const int s = q + floorLog2Pow10(-k) + 1;  // 1 ... 4
 
-  // 4v = 4c·2^q and the ends of the interval (4c ± 2)·2^q (4c − 1 below when
-  // asymmetric): one multiplication, then ± 2·2^s·g (2^s·g) added to the product.
-  // Products in three words: top (the integer part), mid, low.
-  const u64 x = c << (s + 2);
-  const u128 lo = static_cast<u128>(g.lo) * x;
-  const u128 vHigh = static_cast<u128>(g.hi) * x + static_cast<u64>(lo >> 64);  // top, mid
-  const u64 vLow = static_cast<u64>(lo);
-  const int up = s + 1;  // 2 ... 5
-  const u64 upLow = g.lo << up;
-  const u128 upHigh =
-      (static_cast<u128>(g.hi >> (64 - up)) << 64) | (g.hi << up) | (g.lo >> (64 - up));
+  // The ends of the interval (4c ± 2)·2^q (4c − 1 below when asymmetric): 4v ± 2·2^s·g
+  // (2^s·g below).
+  const Scaled p = scaled(c, s, g);
+  const u128 vHigh = p.vHigh, upHigh = p.upHigh;
+  const u64 vLow = p.vLow, upLow = p.upLow;
   u64 downLow = upLow;
   u128 downHigh = upHigh;
   if constexpr (kAsymmetric) {
@@ -182,16 +194,10 @@ inline Decimal toDecimal(u64 c, int q) {
   const Pow10& g = kPow10[-k - kMinE];
   const int s = q + floorLog2Pow10(-k) + 1;  // 1 ... 4
 
-  // 4v = 4c·2^q and 4vr = (4c + 2)·2^q: one multiplication, then 2·2^s·g added. Products
-  // in three words: top (the integer part), mid, low.
-  const u64 x = c << (s + 2);
-  const u128 lo = static_cast<u128>(g.lo) * x;
-  const u128 vHigh = static_cast<u128>(g.hi) * x + static_cast<u64>(lo >> 64);  // top, mid
-  const u64 vLow = static_cast<u64>(lo);
-  const int up = s + 1;  // 2 ... 5
-  const u64 upLow = g.lo << up;
-  const u128 upHigh =
-      (static_cast<u128>(g.hi >> (64 - up)) << 64) | (g.hi << up) | (g.lo >> (64 - up));
+  // 4vr = (4c + 2)·2^q: 4v + 2·2^s·g.
+  const Scaled p = scaled(c, s, g);
+  const u128 vHigh = p.vHigh, upHigh = p.upHigh;
+  const u64 vLow = p.vLow, upLow = p.upLow;
   const u64 rLow = vLow + upLow;
   const u128 rHigh = vHigh + upHigh + (rLow < vLow);
   const u64 rTop = static_cast<u64>(rHigh >> 64);  // floor(4vr / 10^k)

@@ -97,6 +97,16 @@ class Comparison {
 double fromBits(std::uint64_t b) { return std::bit_cast<double>(b); }
 double parse(const std::string& s) { return std::strtod(s.c_str(), nullptr); }
 
+// n values drawn by next(): compared, and read back.
+template <typename Next>
+void checkDrawn(Comparison& cmp, int n, Next next) {
+  for (int i = 0; i < n; ++i) {
+    const double v = next();
+    cmp.check(v);
+    cmp.checkRoundTrip(v);
+  }
+}
+
 // v and its two neighbours, both signs.
 void checkAround(Comparison& cmp, double v) {
   for (double x : {v, std::nextafter(v, 0.0), std::nextafter(v, HUGE_VAL)}) {
@@ -111,11 +121,7 @@ TEST(Shortest, RandomBitPatterns) {
   // other interval shape, are one pattern in 2^52: PowersOfTwoAndTen has them.)
   Comparison cmp;
   std::mt19937_64 rng(20240601);
-  for (int i = 0; i < 3'500'000; ++i) {
-    const double v = fromBits(rng());
-    cmp.check(v);
-    cmp.checkRoundTrip(v);
-  }
+  checkDrawn(cmp, 3'500'000, [&] { return fromBits(rng()); });
   EXPECT_EQ(cmp.failures(), 0) << cmp.report();
   EXPECT_EQ(cmp.compared(), 3'500'000);
   EXPECT_GT(cmp.roundTrips(), 3'490'000);
@@ -126,12 +132,10 @@ TEST(Shortest, RandomSubnormals) {
   // significant bits, short digit strings, the smallest powers of ten in the table.
   Comparison cmp;
   std::mt19937_64 rng(7);
-  for (int i = 0; i < 200'000; ++i) {
+  checkDrawn(cmp, 200'000, [&] {
     const std::uint64_t fraction = rng() >> (12 + rng() % 52);  // 0 ... 52 bits wide
-    const double v = fromBits(((rng() & 1) << 63) | fraction);
-    cmp.check(v);
-    cmp.checkRoundTrip(v);
-  }
+    return fromBits(((rng() & 1) << 63) | fraction);
+  });
   EXPECT_EQ(cmp.failures(), 0) << cmp.report();
 }
 
@@ -141,12 +145,10 @@ TEST(Shortest, RandomValuesInTheLoadHistoriesRange) {
   Comparison cmp;
   std::mt19937_64 rng(42);
   std::uniform_real_distribution<double> exponent(-4.0, 8.0);
-  for (int i = 0; i < 1'200'000; ++i) {
-    double v = std::pow(10.0, exponent(rng));
-    if (rng() & 1) v = -v;
-    cmp.check(v);
-    cmp.checkRoundTrip(v);
-  }
+  checkDrawn(cmp, 1'200'000, [&] {
+    const double v = std::pow(10.0, exponent(rng));
+    return rng() & 1 ? -v : v;
+  });
   EXPECT_EQ(cmp.failures(), 0) << cmp.report();
 }
 
