@@ -119,8 +119,7 @@ std::string factsJson(const config::RunConfig& cfg, const run::Simulation& sim,
     f += std::string("  \"synth\": \"") + synth::backendName(sim.synthBackend()) + "\",\n";
     num("window", sim.window());
   }
-  f += std::string("  \"integrator\": \"") +
-       (cfg.analysis.integrator == config::Integrator::Dopri5 ? "dopri5" : "rk4") + "\",\n";
+  f += std::string("  \"integrator\": \"") + config::integratorName(cfg.analysis.integrator) + "\",\n";
   if (cfg.analysis.integrator == config::Integrator::Dopri5) num("tolerance", sim.tolerance());
   num("dt", cfg.analysis.dt);
   num("output_dt", cfg.analysis.output_dt);

@@ -276,7 +276,7 @@ AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam
   a.synth = synths[r.choice("synth", {synthChoiceName(synths[0]), synthChoiceName(synths[1]),
                                       synthChoiceName(synths[2])}, 0)];
   const Integrator integrators[] = {Integrator::Rk4, Integrator::Dopri5};
-  a.integrator = integrators[r.choice("integrator", {"rk4", "dopri5"},
+  a.integrator = integrators[r.choice("integrator", {integratorName(integrators[0]), integratorName(integrators[1])},
                                       a.integrator == Integrator::Rk4 ? 0 : 1)];
   if (r.has("tolerance")) {
     a.tolerance = r.real("tolerance", {Sign::Positive, "-"}, a.tolerance);
@@ -389,6 +389,8 @@ std::string readFile(const std::string& path) {
 }  // namespace
 
 const char* methodName(Method m) { return m == Method::Hybrid ? "hybrid" : "time-history"; }
+
+const char* integratorName(Integrator i) { return i == Integrator::Rk4 ? "rk4" : "dopri5"; }
 
 const char* synthChoiceName(SynthChoice s) {
   switch (s) {

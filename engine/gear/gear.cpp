@@ -15,16 +15,25 @@ bool airExhausted(const GearParams& g, double s) {
 
 namespace {
 
-// The gas compression ratio V_0/(V_0 − A_a·s); 1 when extended past the top (s < 0),
-// where the gas stays at P_0 (and 1^n is exactly 1).
+// Each law with a transcendental function in three parts, so that the batch below and
+// the one-at-a-time form share them: the argument, the function (vm::pow, vm::tanh),
+// and the force from its value.
+
+// F_air = P_0·A_a·r^n, r = V_0/(V_0 − A_a·s), the gas compression ratio; r = 1 when
+// extended past the top (s < 0), where the gas stays at P_0 (and 1^n is exactly 1).
 double compression(const GearParams& g, double s) {
   return s < 0.0 ? 1.0 : g.air_volume / (g.air_volume - g.piston_area * s);
 }
+double airFromPower(const GearParams& g, double r_n) { return g.air_pressure * g.piston_area * r_n; }
+
+// F_fric = F_c·tanh(ṡ/v_ε).
+double frictionArgument(const GearParams& g, double sdot) { return sdot / g.friction_speed; }
+double frictionFromTanh(const GearParams& g, double th) { return g.friction * th; }
 
 }  // namespace
 
 double airForce(const GearParams& g, double s) {
-  return g.air_pressure * g.piston_area * vm::pow(compression(g, s), g.polytropic);
+  return airFromPower(g, vm::pow(compression(g, s), g.polytropic));
 }
 
 double hydraulicForce(const GearParams& g, double sdot) {
@@ -33,7 +42,7 @@ double hydraulicForce(const GearParams& g, double sdot) {
 }
 
 double frictionForce(const GearParams& g, double sdot) {
-  return g.friction * vm::tanh(sdot / g.friction_speed);
+  return frictionFromTanh(g, vm::tanh(frictionArgument(g, sdot)));
 }
 
 double stopForce(const GearParams& g, double s) {
@@ -48,8 +57,8 @@ StrutForce strutForce(const GearParams& g, double s, double sdot) {
 
 void strutForceTotals(const GearParams* gears, int ng, const double* s, const double* sdot,
                       double* total, int n) {
-  // The laws above, term for term, with the two transcendental functions taken for the
-  // whole batch at once (vecmath.hpp: the same bits as one at a time).
+  // The laws above, their transcendental functions taken for the whole batch at once
+  // (vecmath.hpp: the same bits as one at a time).
   constexpr int kBatch = 64;
   double ratio[kBatch], expo[kBatch], speed[kBatch], pw[kBatch], th[kBatch];
   for (int b = 0; b < n; b += kBatch) {
@@ -59,14 +68,14 @@ void strutForceTotals(const GearParams* gears, int ng, const double* s, const do
       const GearParams& gi = gears[g];
       ratio[i] = compression(gi, s[b + i]);
       expo[i] = gi.polytropic;
-      speed[i] = sdot[b + i] / gi.friction_speed;
+      speed[i] = frictionArgument(gi, sdot[b + i]);
     }
     vm::pow(ratio, expo, pw, m);
     vm::tanh(speed, th, m);
     for (int i = 0, g = g0; i < m; ++i, g = g + 1 == ng ? 0 : g + 1) {
       const GearParams& gi = gears[g];
-      const StrutForce f{gi.air_pressure * gi.piston_area * pw[i], hydraulicForce(gi, sdot[b + i]),
-                         gi.friction * th[i], stopForce(gi, s[b + i])};
+      const StrutForce f{airFromPower(gi, pw[i]), hydraulicForce(gi, sdot[b + i]),
+                         frictionFromTanh(gi, th[i]), stopForce(gi, s[b + i])};
       total[b + i] = f.total();
     }
   }

@@ -145,8 +145,8 @@ void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& mo
       }
     }
   };
-  // A fault in a step or a full sample comes after the batched samples in time: theirs,
-  // if any, is the one reported.
+  // A fault in a step or in a sample's strokes comes after the batched samples in time:
+  // theirs, if any, is the one reported.
   try {
     for (int i = 0; i < rows; ++i, ++st.step) {
       const double tn = static_cast<double>(st.step) * dt_;
@@ -172,7 +172,7 @@ void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& mo
         }
         stale = false;
       }
-      // Dense output at θ = (t_n − t0)/h, then the derivative on the step's pieces.
+      // Dense output at θ = (t_n − t0)/h.
       const double th = (tn - st.t0) / h;
       for (int j = 0; j < n; ++j) {
         const double* r = &cont_(j, 0);

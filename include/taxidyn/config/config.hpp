@@ -17,6 +17,7 @@ const char* methodName(Method m);
 
 // Scheme of the time history: fixed-step RK4 at dt, or adaptive Dormand–Prince 5(4).
 enum class Integrator { Rk4, Dopri5 };  // "rk4", "dopri5"
+const char* integratorName(Integrator i);
 
 // Backend of the hybrid's synthesis; Auto picks the faster for the model at hand.
 enum class SynthChoice { Auto, Fft, Recurrence };  // "auto", "fft", "recurrence"

@@ -94,7 +94,7 @@ class Simulation {
                   int every);
 
   const Model& m_;
-  config::AnalysisParams a_;  // the config's, window resolved
+  config::AnalysisParams a_;  // the config's, window and tolerance resolved
   bool hybrid_;
   structure::ModalModel th_modes_;    // modes of the time history
   structure::ModalModel load_modes_;  // modes the loads are recovered from
