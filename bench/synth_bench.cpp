@@ -70,8 +70,11 @@ const taxidyn::structure::ModalModel& beamModes(int elements) {
     taxidyn::structure::BeamParams bp;
     bp.elements = elements;
     bp.damping = kZeta;
+    const taxidyn::structure::StickModel stick(taxidyn::structure::beamStick(bp));
+    taxidyn::structure::ModelRequest req;
+    for (double x : kGearX) req.gear_nodes.push_back(static_cast<int>(std::lround(x / (bp.length / elements))));
     slot = std::make_unique<taxidyn::structure::ModalModel>(
-        taxidyn::structure::buildModalModel(taxidyn::structure::Beam(bp)));
+        taxidyn::structure::buildModalModel(stick, taxidyn::structure::solveModes(stick), req));
   }
   return *slot;
 }
@@ -85,10 +88,7 @@ taxidyn::synth::SynthParams synthParams(int m, int window, Backend backend) {
   p.zeta = Eigen::VectorXd::Constant(m, kZeta);
   p.gen_mass = modes.gen_mass.segment(2, m);
   p.participation.resize(m, 2);
-  for (int g = 0; g < 2; ++g) {
-    const int node = static_cast<int>(std::lround(kGearX[g] / modes.beam.elementLength()));
-    p.participation.col(g) = modes.wRow(node).segment(2, m).transpose();
-  }
+  for (int g = 0; g < 2; ++g) p.participation.col(g) = modes.gear_rows.row(g).segment(2, m).transpose();
   p.dt = kDt;
   p.window = window;
   p.backend = backend;

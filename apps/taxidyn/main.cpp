@@ -234,7 +234,8 @@ int cmdRun(const Options& o) {
 
 int cmdModes(const Options& o) {
   const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
-  const structure::ModalModel m = structure::buildModalModel(structure::Beam(cfg.beam));
+  const run::Model model = run::buildModel(cfg);
+  const structure::ModalModel& m = model.modes;
   std::string out = "index,kind,frequency_hz,generalized_mass\n";
   for (int j = 0; j < m.modes(); ++j) {
     out += std::to_string(j + 1) + "," + structure::modeKindName(m.kind[j]) + ",";
@@ -247,21 +248,37 @@ int cmdModes(const Options& o) {
   return kExitOk;
 }
 
+// One table: every gear's load, stroke and tire deflection and every channel's static
+// value, as the run has them (gears in its time history's modes, channels in its load
+// modes) and in all modes.
 int cmdStatic(const Options& o) {
   const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
   const run::Model model = run::buildModel(cfg);
-  run::Simulation sim(model);
-  std::string out = "gear,load,stroke,tire_deflection\n";
+  const int all = model.modes.modes();
+  std::vector<std::string> sets = o.sets;
+  sets.push_back("analysis.method=time-history");
+  sets.push_back("analysis.th_modes=" + std::to_string(all));
+  const run::Model full = run::buildModel(config::loadConfig(o.config, sets));
+  const run::Simulation sim(model), sim_all(full);
+  std::string out = "quantity,run,all_modes\n";
+  auto row = [&](const std::string& name, double a, double b) {
+    out += name + ",";
+    appendShortest(out, a);
+    out += ",";
+    appendShortest(out, b);
+    out += "\n";
+  };
   for (size_t g = 0; g < cfg.gears.size(); ++g) {
-    const auto& gs = model.statics.gears[g];
-    out += cfg.gears[g].name + "," + shortest(gs.load) + "," + shortest(gs.stroke) + "," +
-           shortest(gs.tire_deflection) + "\n";
+    const auto& a = model.statics.gears[g];
+    const auto& b = full.statics.gears[g];
+    row(cfg.gears[g].name + ".load", a.load, b.load);
+    row(cfg.gears[g].name + ".stroke", a.stroke, b.stroke);
+    row(cfg.gears[g].name + ".tire_deflection", a.tire_deflection, b.tire_deflection);
   }
-  out += "\nchannel,static\n";
-  for (size_t c = 0; c < sim.channelNames().size(); ++c) {
-    out += sim.channelNames()[c] + "," + shortest(sim.staticValues()[c]) + "\n";
-  }
+  for (size_t c = 0; c < sim.channelNames().size(); ++c)
+    row(sim.channelNames()[c], sim.staticValues()[c], sim_all.staticValues()[c]);
   std::fwrite(out.data(), 1, out.size(), stdout);
+  for (const std::string& w : model.statics.warnings) spdlog::warn("{}", w);
   return kExitOk;
 }
 

@@ -13,6 +13,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "csv_rows.hpp"
 #include "overrides.hpp"
 #include "table_reader.hpp"
 #include "toml_guard.hpp"
@@ -76,7 +77,60 @@ int nodeAtX(TableReader& r, const structure::BeamParams& beam) {
   r.fail("x", r.seen("x", x), expected);
 }
 
-NodeRef readNode(TableReader& r, const structure::BeamParams& beam) {
+// What references to nodes and elements resolve against.
+struct Structure {
+  StructureType type;
+  const structure::BeamParams& beam;
+  const structure::StickParams& stick;
+};
+
+int stickNodeNamed(const structure::StickParams& s, const std::string& name) {
+  for (size_t i = 0; i < s.nodes.size(); ++i) {
+    if (s.nodes[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+// The nodes nearest (x, y), for a hint.
+std::string nearestNodeText(const structure::StickParams& s, double x, double y) {
+  int best = 0;
+  for (size_t i = 1; i < s.nodes.size(); ++i) {
+    if (std::hypot(s.nodes[i].x - x, s.nodes[i].y - y) < std::hypot(s.nodes[best].x - x, s.nodes[best].y - y))
+      best = static_cast<int>(i);
+  }
+  const auto& n = s.nodes[best];
+  return "the nearest is " + n.name + " at (" + shortest(n.x) + ", " + shortest(n.y) + ")";
+}
+
+// A node of a stick model by `key` (its name, or its 1-based number) or by x and y
+// (which must fall on a node within 1e-9 of the model's size).
+NodeRef readStickNode(TableReader& r, const structure::StickParams& s, const std::string& key = "node") {
+  const int n = static_cast<int>(s.nodes.size());
+  const bool by_node = r.has(key);
+  const bool by_x = key == "node" && (r.has("x") || r.has("y"));
+  if (by_node && by_x) r.fail("", "both node and x/y", "exactly one of node or x (with y)");
+  if (by_x) {
+    const double x = r.real("x", kPosition, 0.0), y = r.real("y", kPosition, 0.0);
+    double size = 0;
+    for (const auto& a : s.nodes) size = std::max({size, std::abs(a.x), std::abs(a.y)});
+    for (int i = 0; i < n; ++i) {
+      if (std::hypot(s.nodes[i].x - x, s.nodes[i].y - y) <= 1e-9 * size) return {i, "x"};
+    }
+    r.fail("x", "(" + shortest(x) + ", " + shortest(y) + ")", "the position of a node; " + nearestNodeText(s, x, y));
+  }
+  if (!by_node) r.missing(key, "a node name (or its number 1.." + std::to_string(n) + ", or x and y)");
+  if (r.isText(key)) {
+    const std::string name = r.text(key);
+    const int i = stickNodeNamed(s, name);
+    if (i < 0) r.fail(key, "\"" + printable(name) + "\"", "the name of a node in structure.nodes");
+    return {i, key};
+  }
+  return {r.integer(key, 1, n, "a node number") - 1, key};
+}
+
+NodeRef readNode(TableReader& r, const Structure& st) {
+  if (st.type == StructureType::Stick) return readStickNode(r, st.stick);
+  const structure::BeamParams& beam = st.beam;
   const int nodes = beam.elements + 1;
   const bool by_node = r.has("node");
   const bool by_x = r.has("x");
@@ -100,18 +154,151 @@ void forEachNamed(TableReader& group, std::string_view what, Read read) {
   group.finish();
 }
 
-structure::BeamParams readStructure(TableReader& root) {
+structure::BeamParams readBeam(TableReader& r, double gravity) {
   structure::BeamParams b;
-  b.gravity = root.real("gravity", {Sign::Positive, "length/time^2"});
-  TableReader r = root.table("structure", "a table [structure]");
+  b.gravity = gravity;
   b.elements = r.integer("elements", 1, 5000, "a number of beam elements");
   b.length = r.real("length", kPositiveLength);
   b.weight = r.real("weight", {Sign::Positive, "force"});
   b.ei = r.real("ei", {Sign::Positive, "force*length^2"});
-  b.damping = r.real("damping", {Sign::NonNegative, ""}, b.damping);
-  if (b.damping >= 1) r.fail("damping", r.seen("damping", b.damping), "a damping ratio 0 <= zeta < 1");
-  r.finish();
   return b;
+}
+
+// An entry's name: an identifier, unique among its kind.
+std::string readName(TableReader& r, std::vector<std::string>& taken, const char* kind) {
+  const std::string name = r.text("name");
+  if (!isIdentifier(name)) r.fail("name", "\"" + printable(name) + "\"", kNameRule);
+  if (std::find(taken.begin(), taken.end(), name) != taken.end())
+    r.fail("name", "\"" + name + "\" again", std::string("a name no other ") + kind + " has");
+  taken.push_back(name);
+  return name;
+}
+
+// The entries of a stick table: inline (an array of tables at `key`) or from the CSV
+// file at `key`_file, relative to the config.
+std::vector<TableReader> stickRows(TableReader& r, const std::string& key, const fs::path& dir,
+                                   const std::vector<std::string_view>& text_columns, bool required) {
+  const std::string file_key = key + "_file";
+  const bool inline_rows = r.has(key), from_file = r.has(file_key);
+  if (inline_rows && from_file) r.fail(key, "both " + key + " and " + file_key, "one of them");
+  if (from_file) {
+    const std::string file = r.text(file_key);
+    if (file.empty() || printable(file) != file) r.fail(file_key, r.seen(file_key, 0), "the path of a CSV file");
+    const fs::path p(file);
+    return readCsvRows((p.is_absolute() ? p : dir / p).string(), text_columns);
+  }
+  if (!inline_rows) {
+    if (required) r.missing(key, "an array of tables [[" + joinKey(r.path(), key) + "]] (or " + file_key + ", a CSV file)");
+    return {};
+  }
+  return r.tables(key, "a table of a " + key.substr(0, key.size() - 1));
+}
+
+struct Section {
+  double ei = -1, weight_per_length = -1, gj = 0, polar_inertia = 0;
+};
+
+constexpr Quantity kStiffness{Sign::Positive, "force*length^2"};
+constexpr Quantity kStiffnessAtLeast0{Sign::NonNegative, "force*length^2"};
+constexpr Quantity kWeightPerLength{Sign::NonNegative, "force/length"};
+constexpr Quantity kPolarInertia{Sign::NonNegative, "mass*length"};
+constexpr Quantity kRotaryInertia{Sign::NonNegative, "mass*length^2"};
+
+Section readSection(TableReader& r, const Section& base) {
+  Section s = base;
+  if (base.ei < 0) {
+    s.ei = r.real("ei", kStiffness);
+    s.weight_per_length = r.real("weight_per_length", kWeightPerLength);
+  } else {
+    s.ei = r.real("ei", kStiffness, base.ei);
+    s.weight_per_length = r.real("weight_per_length", kWeightPerLength, base.weight_per_length);
+  }
+  s.gj = r.real("gj", kStiffnessAtLeast0, base.gj);
+  s.polar_inertia = r.real("polar_inertia", kPolarInertia, base.polar_inertia);
+  return s;
+}
+
+structure::StickParams readStick(TableReader& r, double gravity, const fs::path& dir) {
+  structure::StickParams s;
+  s.gravity = gravity;
+  s.symmetric = r.boolean("symmetric", false);
+  std::vector<std::string> names;
+  for (TableReader& row : stickRows(r, "nodes", dir, {"name"}, true)) {
+    structure::StickNode nd;
+    nd.name = readName(row, names, "node");
+    nd.x = row.real("x", kPosition);
+    nd.y = row.real("y", kPosition, 0.0);
+    if (s.symmetric && nd.y < 0)
+      row.fail("y", row.seen("y", nd.y), "y >= 0 in a symmetric half-model (structure.symmetric = true)");
+    row.finish();
+    s.nodes.push_back(nd);
+  }
+  if (s.nodes.size() < 2) r.fail("nodes", std::to_string(s.nodes.size()) + " nodes", "at least 2 nodes");
+  // Named sections that elements may share (piecewise-constant spans).
+  std::map<std::string, Section> sections;
+  TableReader group = r.optionalTable("sections", "a table of sections, [structure.sections.<name>]");
+  forEachNamed(group, "a table [structure.sections.<name>] with ei, weight_per_length, gj, polar_inertia",
+               [&](const std::string& name, TableReader& t) { sections[name] = readSection(t, Section{}); });
+  names.clear();
+  for (TableReader& row : stickRows(r, "elements", dir, {"name", "from", "to", "section"}, true)) {
+    structure::StickElement el;
+    el.name = readName(row, names, "element");
+    el.a = readStickNode(row, s, "from").node;
+    el.b = readStickNode(row, s, "to").node;
+    if (el.a == el.b) row.fail("to", "\"" + s.nodes[el.b].name + "\" (also from)", "a node other than from");
+    Section base;
+    if (row.has("section")) {
+      const std::string sec = row.text("section");
+      auto it = sections.find(sec);
+      if (it == sections.end()) row.fail("section", "\"" + printable(sec) + "\"", "the name of a [structure.sections.<name>] table");
+      base = it->second;
+    }
+    const Section sec = readSection(row, base);
+    el.ei = sec.ei;
+    el.mass_per_length = sec.weight_per_length / gravity;
+    el.gj = sec.gj;
+    el.polar_inertia = sec.polar_inertia;
+    row.finish();
+    s.elements.push_back(el);
+  }
+  if (s.elements.empty()) r.fail("elements", "no elements", "at least one element");
+  names.clear();
+  for (TableReader& row : stickRows(r, "masses", dir, {"name", "node"}, false)) {
+    structure::LumpedMass m;
+    m.name = readName(row, names, "mass");
+    m.node = readStickNode(row, s, "node").node;
+    m.mass = row.real("weight", {Sign::Positive, "force"}) / gravity;
+    m.dx = row.real("dx", kPosition, 0.0);
+    m.dy = row.real("dy", kPosition, 0.0);
+    m.jy = row.real("jy", kRotaryInertia, 0.0);
+    m.jx = row.real("jx", kRotaryInertia, 0.0);
+    if (s.symmetric && s.nodes[m.node].y == 0 && m.dy != 0)
+      row.fail("dy", row.seen("dy", m.dy), "dy = 0 on the plane of symmetry of a half-model");
+    row.finish();
+    s.masses.push_back(m);
+  }
+  return s;
+}
+
+// [structure]: its type and the stick model it is (a beam's included).
+void readStructure(TableReader& root, RunConfig& c, const fs::path& dir) {
+  const double gravity = root.real("gravity", {Sign::Positive, "length/time^2"});
+  TableReader r = root.table("structure", "a table [structure]");
+  const StructureType types[] = {StructureType::Beam, StructureType::Stick};
+  c.structure_type = types[r.choice("type", {"beam", "stick"}, 0)];
+  if (c.structure_type == StructureType::Beam) {
+    c.beam = readBeam(r, gravity);
+  } else {
+    c.stick = readStick(r, gravity, dir);
+  }
+  const double damping = r.real("damping", {Sign::NonNegative, ""}, c.beam.damping);
+  if (damping >= 1) r.fail("damping", r.seen("damping", damping), "a damping ratio 0 <= zeta < 1");
+  r.finish();
+  c.beam.damping = damping;
+  c.beam.gravity = gravity;
+  if (c.structure_type == StructureType::Beam) c.stick = structure::beamStick(c.beam);
+  c.stick.damping = damping;
+  c.stick.gravity = gravity;
 }
 
 gear::GearParams readGear(TableReader& r, const std::string& name, int node) {
@@ -134,23 +321,26 @@ gear::GearParams readGear(TableReader& r, const std::string& name, int node) {
   return g;
 }
 
-std::vector<gear::GearParams> readGears(TableReader& root, const structure::BeamParams& beam) {
+std::vector<gear::GearParams> readGears(TableReader& root, const Structure& st) {
   TableReader group = root.table("gear", "a table of gears, [gear.<name>]");
   if (group.keys().empty()) root.fail("gear", "an empty table", "at least one [gear.<name>] table");
   std::vector<gear::GearParams> gears;
   std::map<int, std::string> owner;  // node → gear attached there
   forEachNamed(group, "a table [gear.<name>] of gear parameters",
                [&](const std::string& name, TableReader& r) {
-                 const NodeRef at = readNode(r, beam);
+                 const NodeRef at = readNode(r, st);
                  if (auto it = owner.find(at.node); it != owner.end())
                    r.fail(at.key, r.seen(at.key, 0),
                           "a node free of other gears (gear." + it->second + " is at node " +
-                              std::to_string(at.node + 1) + ")");
+                              st.stick.nodes[at.node].name + ")");
                  owner[at.node] = name;
                  gears.push_back(readGear(r, name, at.node));
+                 gears.back().x = st.stick.nodes[at.node].x;
+                 gears.back().y = st.stick.nodes[at.node].y;
                });
-  // Fore to aft: the order of the gear channels.
-  std::sort(gears.begin(), gears.end(), [](const auto& a, const auto& b) { return a.node < b.node; });
+  // Fore to aft, then left to right: the order of the gear channels.
+  std::sort(gears.begin(), gears.end(),
+            [](const auto& a, const auto& b) { return std::tie(a.x, a.y, a.name) < std::tie(b.x, b.y, b.name); });
   return gears;
 }
 
@@ -199,12 +389,23 @@ runway::FeatureParams readFeature(TableReader& r, const fs::path& dir, const std
   }
 }
 
-std::vector<runway::NamedFeature> readRunway(TableReader& root, const fs::path& dir, const std::string& file) {
+std::vector<runway::NamedFeature> readRunway(TableReader& root, const fs::path& dir, const std::string& file,
+                                             bool symmetric) {
   std::vector<runway::NamedFeature> features;
   TableReader group = root.optionalTable("runway", "a table of runway features, [runway.<name>]");
   forEachNamed(group, "a table [runway.<name>] of a runway feature",
                [&](const std::string& name, TableReader& r) {
                  features.push_back({name, readFeature(r, dir, file)});
+                 // The tracks that see it: a lateral band [y_min, y_max], all tracks by default.
+                 runway::NamedFeature& f = features.back();
+                 f.y_min = r.has("y_min") ? r.real("y_min", kPosition) : f.y_min;
+                 f.y_max = r.has("y_max") ? r.real("y_max", kPosition) : f.y_max;
+                 if (f.y_max < f.y_min)
+                   r.fail("y_max", r.seen("y_max", f.y_max), "at least y_min = " + shortest(f.y_min) + " [length]");
+                 if (symmetric && f.y_min != -f.y_max)
+                   r.fail(r.has("y_min") ? "y_min" : "y_max", "a band [" + shortest(f.y_min) + ", " + shortest(f.y_max) + "]",
+                          "a band symmetric about y = 0 in a half-model (structure.symmetric = true sees only "
+                          "symmetric input; use the full model for a band under one side)");
                  // Build the feature now: its own checks (a bump too short to resolve at its
                  // start, a table slope that overflows) then name this file, not none.
                  try {
@@ -241,14 +442,12 @@ int wholeMultiple(TableReader& r, const char* key, double value, const char* bas
   return static_cast<int>(whole);
 }
 
-AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam,
-                            const timehist::MotionParams& motion) {
+AnalysisParams readAnalysis(TableReader& root, int dofs, const timehist::MotionParams& motion) {
   AnalysisParams a;
   TableReader r = root.optionalTable("analysis", "a table [analysis]");
   const Method methods[] = {Method::TimeHistory, Method::Hybrid};
   a.method = methods[r.choice("method", {methodName(methods[0]), methodName(methods[1])},
                               a.method == methods[0] ? 0 : 1)];
-  const int dofs = 2 * (beam.elements + 1);
   a.th_modes = r.integer("th_modes", 2, dofs, "a mode count", a.th_modes);
   a.fd_modes = r.integer("fd_modes", 2, dofs, "a mode count", a.fd_modes);
   a.dt = r.real("dt", kPositiveTime, a.dt);
@@ -289,31 +488,76 @@ AnalysisParams readAnalysis(TableReader& root, const structure::BeamParams& beam
   return a;
 }
 
-std::vector<loads::CutParams> readCuts(TableReader& root, const structure::BeamParams& beam) {
-  std::vector<loads::CutParams> cuts;
+// Sort key of a cut: a beam's by node, fore before aft, then name; others by name.
+struct CutEntry {
+  structure::CutParams cut;
+  int node = 0, side = 0;
+};
+
+std::vector<structure::CutParams> readCuts(TableReader& root, const Structure& st) {
+  std::vector<CutEntry> cuts;
+  const structure::StickParams& s = st.stick;
   TableReader group = root.optionalTable("cut", "a table of cuts, [cut.<name>]");
-  forEachNamed(group, "a table [cut.<name>] with node or x, side and load",
+  forEachNamed(group, "a table [cut.<name>]: element, node, free_body and load (or, on a beam, node or x, side and load)",
                [&](const std::string& name, TableReader& r) {
-                 loads::CutParams c;
-                 c.name = name;
-                 c.node = readNode(r, beam).node;
-                 const loads::CutSide sides[] = {loads::CutSide::Fore, loads::CutSide::Aft};
-                 const loads::CutLoad kinds[] = {loads::CutLoad::Shear, loads::CutLoad::Moment};
-                 c.side = sides[r.choice("side", {"fore", "aft"})];
-                 c.load = kinds[r.choice("load", {"shear", "moment"})];
-                 // A cut must have structure on both sides.
-                 if (c.side == loads::CutSide::Fore && c.node == 0)
-                   r.fail("side", "\"fore\" at node 1", "\"aft\": there is no structure fore of node 1");
-                 if (c.side == loads::CutSide::Aft && c.node == beam.elements)
-                   r.fail("side", "\"aft\" at node " + std::to_string(c.node + 1),
-                          "\"fore\": there is no structure aft of the last node");
+                 CutEntry c;
+                 c.cut.name = name;
+                 const structure::CutLoad loads[] = {structure::CutLoad::Shear, structure::CutLoad::Moment,
+                                                     structure::CutLoad::Torsion};
+                 if (r.has("element")) {
+                   // A cut on any element: at one of its end nodes, with the free body named.
+                   int e = -1;
+                   if (r.isText("element")) {
+                     const std::string en = r.text("element");
+                     for (size_t i = 0; i < s.elements.size(); ++i) {
+                       if (s.elements[i].name == en) e = static_cast<int>(i);
+                     }
+                     if (e < 0) r.fail("element", "\"" + printable(en) + "\"", "the name of an element of the structure");
+                   } else {
+                     e = r.integer("element", 1, static_cast<int>(s.elements.size()), "an element number") - 1;
+                   }
+                   const structure::StickElement& el = s.elements[e];
+                   const NodeRef at = readStickNode(r, s, "node");
+                   if (at.node != el.a && at.node != el.b)
+                     r.fail("node", "\"" + s.nodes[at.node].name + "\"",
+                            "an end of element " + el.name + ": " + s.nodes[el.a].name + " or " + s.nodes[el.b].name);
+                   c.cut.element = e;
+                   c.cut.node = at.node;
+                   const structure::FreeBody sides[] = {structure::FreeBody::ElementSide, structure::FreeBody::NodeSide};
+                   c.cut.free_body = sides[r.choice("free_body", {"element", "node"})];
+                   c.cut.load = loads[r.choice("load", {"shear", "moment", "torsion"})];
+                   if (c.cut.load == structure::CutLoad::Torsion && !(el.gj > 0))
+                     r.fail("load", "\"torsion\" on element " + el.name + " without gj", "\"shear\" or \"moment\" (or give the element gj)");
+                   c.node = -1;
+                 } else {
+                   // A beam cut just fore or aft of a node (the reference's keys).
+                   if (st.type != StructureType::Beam)
+                     r.missing("element", "the element the cut is on (with node, free_body and load)");
+                   c.node = readNode(r, st).node;
+                   const int sd = static_cast<int>(r.choice("side", {"fore", "aft"}));
+                   c.cut.load = loads[r.choice("load", {"shear", "moment"})];
+                   const int last = st.beam.elements;
+                   if (sd == 0 && c.node == 0)
+                     r.fail("side", "\"fore\" at node 1", "\"aft\": there is no structure fore of node 1");
+                   if (sd == 1 && c.node == last)
+                     r.fail("side", "\"aft\" at node " + std::to_string(c.node + 1),
+                            "\"fore\": there is no structure aft of the last node");
+                   // Fore of node b: element b−1 at its aft end, the free body that element's side;
+                   // aft of node a: element a at its fore end, the free body the node's side.
+                   c.cut.node = c.node;
+                   c.cut.element = sd == 0 ? c.node - 1 : c.node;
+                   c.cut.free_body = sd == 0 ? structure::FreeBody::ElementSide : structure::FreeBody::NodeSide;
+                   c.side = sd;
+                 }
                  cuts.push_back(c);
                });
-  // By node, fore before aft, then name: the order of the cut channels.
-  std::sort(cuts.begin(), cuts.end(), [](const auto& a, const auto& b) {
-    return std::tie(a.node, a.side, a.name) < std::tie(b.node, b.side, b.name);
+  // A beam's by node, fore before aft, then name: the order of the cut channels.
+  std::stable_sort(cuts.begin(), cuts.end(), [](const auto& a, const auto& b) {
+    return std::tie(a.node, a.side, a.cut.name) < std::tie(b.node, b.side, b.cut.name);
   });
-  return cuts;
+  std::vector<structure::CutParams> out;
+  for (const CutEntry& c : cuts) out.push_back(c.cut);
+  return out;
 }
 
 // Node lists: 1-based in the config, 0-based and ascending in the parameters.
@@ -340,8 +584,9 @@ std::vector<Enum> readEnumList(TableReader& r, std::string_view key, const std::
   return out;
 }
 
-loads::OutputParams readOutput(TableReader& root, const structure::BeamParams& beam) {
-  using loads::GearQuantity, loads::Recovery;
+loads::OutputParams readOutput(TableReader& root, const Structure& st, std::vector<structure::PointParams>& points) {
+  using loads::GearQuantity;
+  using structure::Recovery;
   loads::OutputParams o;
   TableReader r = root.optionalTable("output", "a table [output]");
   // Names come from the channel definitions so that they live in one place.
@@ -350,25 +595,66 @@ loads::OutputParams readOutput(TableReader& root, const structure::BeamParams& b
       {GearQuantity::StrutForce, GearQuantity::TireForce, GearQuantity::Stroke, GearQuantity::StrokeRate},
       loads::gearQuantityName, o.gear_channels);
   o.recovery = readEnumList(r, "recovery", {Recovery::ModeDisplacement, Recovery::ForceSummation},
-                            loads::recoveryName, o.recovery);
-  o.displacement_nodes = readNodes(r, "displacement_nodes", beam.elements + 1);
-  o.acceleration_nodes = readNodes(r, "acceleration_nodes", beam.elements + 1);
+                            structure::recoveryName, o.recovery);
+  // Node outputs by number: channels node<k>.w and node<k>.acc.
+  const int nodes = static_cast<int>(st.stick.nodes.size());
+  for (int k : readNodes(r, "displacement_nodes", nodes))
+    points.push_back({"node" + std::to_string(k + 1), k, 0, 0, {structure::PointQuantity::Displacement}});
+  for (int k : readNodes(r, "acceleration_nodes", nodes))
+    points.push_back({"node" + std::to_string(k + 1), k, 0, 0, {structure::PointQuantity::Acceleration}});
   r.finish();
   return o;
+}
+
+// [point.<name>]: a node plus a rigid arm (the pilot's seat, the cg) and its quantities.
+void readPoints(TableReader& root, const Structure& st, std::vector<structure::PointParams>& points) {
+  using structure::PointQuantity;
+  TableReader group = root.optionalTable("point", "a table of output points, [point.<name>]");
+  forEachNamed(group, "a table [point.<name>]: node (or x and y), dx, dy, quantities",
+               [&](const std::string& name, TableReader& r) {
+                 structure::PointParams p;
+                 p.name = name;
+                 p.node = readNode(r, st).node;
+                 p.dx = r.real("dx", kPosition, 0.0);
+                 p.dy = r.real("dy", kPosition, 0.0);
+                 if (!r.has("quantities")) r.missing("quantities", "an array of \"w\", \"acc\", \"acc_g\"");
+                 p.quantities = readEnumList(r, "quantities",
+                                             {PointQuantity::Displacement, PointQuantity::Acceleration,
+                                              PointQuantity::AccelerationG},
+                                             structure::pointQuantityName, {});
+                 if (p.quantities.empty()) r.fail("quantities", "[]", "at least one of \"w\", \"acc\", \"acc_g\"");
+                 points.push_back(p);
+               });
 }
 
 RunConfig validate(const toml::table& table, const Source& source) {
   TableReader root(table, "", source);
   RunConfig c;
   c.file = source.file;
-  // Structure first: node ranges and mode counts depend on it.
-  c.beam = readStructure(root);
-  c.gears = readGears(root, c.beam);
-  c.runway = readRunway(root, fs::path(source.file).parent_path(), source.file);
+  const fs::path dir = fs::path(source.file).parent_path();
+  // Structure first: node references and mode counts depend on it.
+  readStructure(root, c, dir);
+  const Structure st{c.structure_type, c.beam, c.stick};
+  c.gears = readGears(root, st);
+  c.runway = readRunway(root, dir, source.file, c.stick.symmetric);
   c.motion = readMotion(root);
-  c.analysis = readAnalysis(root, c.beam, c.motion);
-  c.cuts = readCuts(root, c.beam);
-  c.output = readOutput(root, c.beam);
+  c.analysis = readAnalysis(root, structure::stickDofs(c.stick), c.motion);
+  c.cuts = readCuts(root, st);
+  c.output = readOutput(root, st, c.points);
+  const size_t n_node_points = c.points.size();
+  readPoints(root, st, c.points);
+  // Channel prefixes are unique: gears, cuts and points.
+  std::map<std::string, std::string> prefix;
+  auto claim = [&](const std::string& name, const std::string& key) {
+    auto [it, fresh] = prefix.emplace(name, key);
+    if (!fresh && it->second != key)
+      throw ConfigError(source.file, key, "the channel prefix '" + name + "' is " + it->second +
+                                              "'s too; expected names unique among gears, cuts and points");
+  };
+  for (const auto& g : c.gears) claim(g.name, "gear." + g.name);
+  for (const auto& cut : c.cuts) claim(cut.name, "cut." + cut.name);
+  for (size_t i = 0; i < c.points.size(); ++i)
+    claim(c.points[i].name, i < n_node_points ? "output" : "point." + c.points[i].name);
   root.finish();
   return c;
 }
@@ -387,6 +673,15 @@ std::string readFile(const std::string& path) {
 }
 
 }  // namespace
+
+structure::ModelRequest RunConfig::request() const {
+  structure::ModelRequest r;
+  for (const auto& g : gears) r.gear_nodes.push_back(g.node);
+  r.cuts = cuts;
+  r.recovery = output.recovery;
+  r.points = points;
+  return r;
+}
 
 const char* methodName(Method m) { return m == Method::Hybrid ? "hybrid" : "time-history"; }
 

@@ -179,6 +179,13 @@ bool isIdentifier(std::string_view name) {
 TableReader::TableReader(const toml::table& table, std::string path, const Source& source)
     : table_(table), path_(std::move(path)), source_(source) {}
 
+TableReader::TableReader(toml::table&& table, std::string path, Source source)
+    : owned_(std::make_shared<const toml::table>(std::move(table))),
+      owned_source_(std::make_shared<const Source>(std::move(source))),
+      table_(*owned_),
+      path_(std::move(path)),
+      source_(*owned_source_) {}
+
 std::vector<std::string> TableReader::keys() const {
   std::vector<std::string> out;
   for (auto&& [k, v] : table_) out.emplace_back(k.str());
@@ -286,6 +293,13 @@ std::string TableReader::text(std::string_view key) {
   return std::string(n->as_string()->get());
 }
 
+bool TableReader::boolean(std::string_view key, bool fallback) {
+  const toml::node* n = take(key);
+  if (!n) return fallback;
+  if (!n->is_boolean()) wrongType(key, *n, "true or false");
+  return n->as_boolean()->get();
+}
+
 std::size_t TableReader::choice(std::string_view key, const std::vector<std::string_view>& options) {
   if (!table_.get(key)) missing(key, optionsText(options));
   return choice(key, options, 0);
@@ -350,6 +364,25 @@ TableReader TableReader::table(std::string_view key, std::string_view what) {
   const toml::table* t = subtable(key, what);
   if (!t) missing(key, what);
   return TableReader(*t, joinKey(path_, key), source_);
+}
+
+std::vector<TableReader> TableReader::tables(std::string_view key, std::string_view what) {
+  std::vector<TableReader> out;
+  const toml::node* n = take(key);
+  if (!n) return out;
+  if (!n->is_array()) wrongType(key, *n, what);
+  const toml::array& a = *n->as_array();
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::string item = joinKey(path_, key) + "[" + std::to_string(i) + "]";
+    if (!a.get(i)->is_table()) raise(item, "got " + describe(*a.get(i)) + "; expected " + std::string(what));
+    out.emplace_back(*a.get(i)->as_table(), item, source_);
+  }
+  return out;
+}
+
+bool TableReader::isText(std::string_view key) const {
+  const toml::node* n = table_.get(key);
+  return n && n->is_string();
 }
 
 TableReader TableReader::optionalTable(std::string_view key, std::string_view what) {

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <limits>
 #include <map>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -48,6 +49,8 @@ bool isIdentifier(std::string_view name);
 class TableReader {
  public:
   TableReader(const toml::table& table, std::string path, const Source& source);
+  // Adopts `table` and `source` (a row built from a CSV file): the reader keeps them alive.
+  TableReader(toml::table&& table, std::string path, Source source);
 
   const std::string& path() const { return path_; }
   // Keys of the table in its (sorted) order, for tables of named subtables.
@@ -64,6 +67,7 @@ class TableReader {
   int integer(std::string_view key, int lo, int hi, std::string_view what);
   int integer(std::string_view key, int lo, int hi, std::string_view what, int fallback);
   std::string text(std::string_view key);
+  bool boolean(std::string_view key, bool fallback);
   // Index in `options` of the string at `key`.
   std::size_t choice(std::string_view key, const std::vector<std::string_view>& options);
   std::size_t choice(std::string_view key, const std::vector<std::string_view>& options,
@@ -77,6 +81,10 @@ class TableReader {
   // optional table reads as an empty one, so its keys take their defaults.
   TableReader table(std::string_view key, std::string_view what);
   TableReader optionalTable(std::string_view key, std::string_view what);
+  // An array of tables (absent: empty), each read at path key[i].
+  std::vector<TableReader> tables(std::string_view key, std::string_view what);
+  // Whether the key's value is a string (the key is not marked as known).
+  bool isText(std::string_view key) const;
 
   // Throws ConfigError for `key` ("" = this table): "got <got>; expected <expected>".
   [[noreturn]] void fail(std::string_view key, std::string_view got, std::string_view expected) const;
@@ -94,6 +102,8 @@ class TableReader {
   int checkedInteger(const std::string& key_path, const toml::node& node, int lo, int hi,
                      std::string_view what) const;
 
+  std::shared_ptr<const toml::table> owned_;
+  std::shared_ptr<const Source> owned_source_;
   const toml::table& table_;
   std::string path_;  // key path of this table, "" for the root
   const Source& source_;

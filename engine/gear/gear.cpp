@@ -119,4 +119,11 @@ GearStatic staticState(const GearParams& g, double load) {
   return {load, s0, (load + g.unsprung_weight) / g.tire_stiffness};
 }
 
+double staticStiffness(const GearParams& g, double s) {
+  if (s < 0) return g.stop_stiffness;
+  // d/ds of P_0·A_a·(V_0/(V_0 − A_a·s))^n, plus the bottoming stop beyond s_max.
+  const double air = g.polytropic * airForce(g, s) * g.piston_area / (g.air_volume - g.piston_area * s);
+  return s > g.stroke_max ? air + g.stop_stiffness : air;
+}
+
 }  // namespace taxidyn::gear

@@ -4,8 +4,6 @@
 
 namespace taxidyn::loads {
 
-const char* recoveryName(Recovery r) { return r == Recovery::ModeDisplacement ? "md" : "fs"; }
-
 const char* gearQuantityName(GearQuantity q) {
   switch (q) {
     case GearQuantity::StrutForce: return "strut_force";
@@ -16,53 +14,25 @@ const char* gearQuantityName(GearQuantity q) {
   return "?";
 }
 
-int cutElement(const CutParams& cut) {
-  return cut.side == CutSide::Aft ? cut.node : cut.node - 1;
+const char* gearQuantityUnit(GearQuantity q) {
+  switch (q) {
+    case GearQuantity::StrutForce:
+    case GearQuantity::TireForce: return "force";
+    case GearQuantity::Stroke: return "length";
+    case GearQuantity::StrokeRate: return "length/time";
+  }
+  return "";
 }
 
-double cutValue(const CutParams& cut, const Eigen::Vector4d& fe) {
-  // Force of the aft part on the fore part: −(fore end) aft of a node, +(aft end) fore of it.
-  const int i = cut.load == CutLoad::Shear ? 0 : 1;
-  return cut.side == CutSide::Aft ? -fe(i) : fe(2 + i);
-}
-
-Eigen::Vector4d elementEndForces(const structure::Beam& beam, int element,
-                                 const Eigen::VectorXd& u, const Eigen::VectorXd& udd) {
-  const Eigen::Vector4i d = beam.elementDofs(element);
-  Eigen::Vector4d ue, ae;
-  for (int i = 0; i < 4; ++i) {
-    ue(i) = u(d(i));
-    ae(i) = udd(d(i));
-  }
-  return beam.ke() * ue + beam.me() * ae + beam.elementWeight();
-}
-
-LoadRecovery::LoadRecovery(const structure::ModalModel& modes,
-                           const std::vector<int>& gear_nodes, const std::vector<CutParams>& cuts,
-                           const OutputParams& out)
-    : p_(modes.modes()) {
-  const int ng = static_cast<int>(gear_nodes.size());
-  int n = static_cast<int>(cuts.size() * out.recovery.size() + out.displacement_nodes.size() +
-                           out.acceleration_nodes.size());
-  aq_.setZero(n, p_);
-  av_.setZero(n, p_);
-  aa_.setZero(n, p_);
-  af_.setZero(n, ng);
-  c_.setZero(n);
-  for (const CutParams& cut : cuts) {
-    for (Recovery rec : out.recovery) addCut(modes, gear_nodes, cut, rec);
-  }
-  // Nodal outputs: w and ẅ from the mode shapes.
-  for (int node : out.displacement_nodes) {
-    aq_.row(names_.size()) = modes.wRow(node);
-    names_.push_back("node" + std::to_string(node + 1) + ".w");
-    units_.push_back("length");
-  }
-  for (int node : out.acceleration_nodes) {
-    aa_.row(names_.size()) = modes.wRow(node);
-    names_.push_back("node" + std::to_string(node + 1) + ".acc");
-    units_.push_back("length/time^2");
-  }
+LoadRecovery::LoadRecovery(const structure::ModalModel& m)
+    : p_(m.modes()),
+      names_(m.channel_names),
+      units_(m.channel_units),
+      aq_(m.map_q),
+      av_(m.map_v),
+      aa_(m.map_a),
+      af_(m.map_f),
+      c_(m.map_c) {
   joinMaps();
 }
 
@@ -78,56 +48,6 @@ void LoadRecovery::joinMaps() {
         amap_[(static_cast<size_t>(b) * (ni + 1) + j) * kBlock + k] = a(b * kBlock + k, j);
       }
     }
-  }
-}
-
-void LoadRecovery::addCut(const structure::ModalModel& m, const std::vector<int>& gear_nodes,
-                          const CutParams& cut, Recovery rec) {
-  const structure::Beam& beam = m.beam;
-  const int row = static_cast<int>(names_.size());
-  names_.push_back(cut.name + "." + recoveryName(rec));
-  units_.push_back(cut.load == CutLoad::Shear ? "force" : "force*length");
-  const int e = cutElement(cut);
-  const Eigen::Vector4i d = beam.elementDofs(e);
-
-  if (rec == Recovery::ModeDisplacement) {
-    // md: the cut's row of k_e·u_e, u from the modes (source Eq. 24).
-    Eigen::Vector4d sel = Eigen::Vector4d::Zero();
-    const int i = cut.load == CutLoad::Shear ? 0 : 1;
-    if (cut.side == CutSide::Aft) sel(i) = -1.0; else sel(2 + i) = 1.0;
-    const Eigen::RowVector4d krow = sel.transpose() * beam.ke();
-    for (int k = 0; k < 4; ++k) aq_.row(row) += krow(k) * m.phi.row(d(k));
-    return;
-  }
-
-  // fs: equilibrium of the free body fore of the cut, moments about the cut point.
-  // V or M = Σ_{e∈E} r_eᵀ m_e (ü_e + g_e) − Σ_{k∈N} r_kᵀ (F_strut,k − (C u̇)_k),
-  // r = rigid virtual motion of the free body (translation, or rotation about the cut).
-  const double xc = beam.x(cut.node);
-  const int last_node = cut.side == CutSide::Aft ? cut.node : cut.node - 1;  // nodes 0..last_node
-  const int n_elem = cut.side == CutSide::Aft ? cut.node : cut.node;         // elements 0..n_elem-1
-  auto rw = [&](int node) { return cut.load == CutLoad::Shear ? 1.0 : beam.x(node) - xc; };
-  const double rt = cut.load == CutLoad::Shear ? 0.0 : 1.0;
-
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(beam.dofs());   // Σ L_eᵀ m_e r_e
-  for (int el = 0; el < n_elem; ++el) {
-    const Eigen::Vector4d r(rw(el), rt, rw(el + 1), rt);
-    const Eigen::Vector4d mr = beam.me() * r;
-    const Eigen::Vector4i de = beam.elementDofs(el);
-    for (int k = 0; k < 4; ++k) z(de(k)) += mr(k);
-    c_(row) += r.dot(beam.elementWeight());
-  }
-  Eigen::VectorXd rho = Eigen::VectorXd::Zero(beam.dofs());  // r at the free body's nodes
-  for (int k = 0; k <= last_node; ++k) {
-    rho(beam.wDof(k)) = rw(k);
-    rho(beam.thetaDof(k)) = rt;
-  }
-  aa_.row(row) = z.transpose() * m.phi;
-  // Modal damping forces C·u̇ = M Σ_j φ_j 2ζ_jω_j q̇_j at the free body's DOFs.
-  const Eigen::RowVectorXd rm = rho.transpose() * beam.M() * m.phi;
-  av_.row(row) = rm.cwiseProduct((2.0 * m.zeta.cwiseProduct(m.omega)).transpose());
-  for (size_t g = 0; g < gear_nodes.size(); ++g) {
-    if (gear_nodes[g] <= last_node) af_(row, g) = -rw(gear_nodes[g]);
   }
 }
 

@@ -10,33 +10,33 @@
 namespace taxidyn::run {
 
 Model buildModel(const config::RunConfig& cfg) {
-  structure::Beam beam(cfg.beam);
-  Model m{cfg, structure::buildModalModel(beam), {}, runway::Profile(cfg.runway)};
+  Model m{cfg, {}, {}, {}};
   try {
-    m.statics = timehist::solveStatics(m.modes, cfg.gears);
+    // The producer: the stick model (a beam is one), its modes, the run's rows and maps.
+    const structure::StickModel stick(cfg.stick);
+    m.modes = structure::buildModalModel(stick, structure::solveModes(stick), cfg.request());
+    const int nr = static_cast<int>(m.modes.rigid.size());
+    if (cfg.analysis.th_modes < nr)
+      throw ConfigError("", "analysis.th_modes",
+                        "got " + std::to_string(cfg.analysis.th_modes) + "; expected at least the model's " +
+                            std::to_string(nr) + " rigid-body modes");
+    // Each gear on its own track; the statics on the heights under the wheels at t = 0.
+    double fore = cfg.gears.front().x;
+    for (const auto& g : cfg.gears) fore = std::min(fore, g.x);
+    std::vector<double> heights;
+    for (const auto& g : cfg.gears) {
+      m.tracks.emplace_back(cfg.runway, g.y);
+      heights.push_back(m.tracks.back().height(cfg.motion.start - (g.x - fore)));
+    }
+    m.statics = statics::solveStatics(m.modes.truncated(cfg.analysis.th_modes), cfg.gears, heights);
   } catch (const ConfigError& e) {
+    if (!e.file().empty()) throw;
     throw ConfigError(cfg.file, e.key(), e.detail());
   }
   return m;
 }
 
 namespace {
-
-std::vector<int> gearNodes(const std::vector<gear::GearParams>& gears) {
-  std::vector<int> n;
-  for (const auto& g : gears) n.push_back(g.node);
-  return n;
-}
-
-const char* gearUnit(loads::GearQuantity q) {
-  switch (q) {
-    case loads::GearQuantity::StrutForce:
-    case loads::GearQuantity::TireForce: return "force";
-    case loads::GearQuantity::Stroke: return "length";
-    case loads::GearQuantity::StrokeRate: return "length/time";
-  }
-  return "";
-}
 
 // Default windows, from the benchmark (tools/bench, synth_bench): the recurrence and
 // the direct time history cost the same per sample in any window and run fastest in
@@ -64,10 +64,11 @@ synth::Backend chooseBackend(config::SynthChoice c, const structure::ModalModel&
   if (c != config::SynthChoice::Auto) {
     return c == config::SynthChoice::Fft ? synth::Backend::Fft : synth::Backend::Recurrence;
   }
-  const int mf = modes.modes() - 2;
+  const std::vector<int> flex = modes.flexible();
+  const int mf = static_cast<int>(flex.size());
   const int w = a.window > 0 ? a.window : kFftWindow;  // the FFT path's window
   int slow = 0;
-  for (int j = 2; j < modes.modes(); ++j) {
+  for (int j : flex) {
     slow += std::exp(-modes.zeta(j) * modes.omega(j) * a.dt * w) > synth::kDecayed;
   }
   const double n = 2.0 * w, per_transform = 2.5 * n * std::log2(n) / w;
@@ -85,28 +86,25 @@ timehist::IntegratorParams integratorParams(const config::AnalysisParams& a) {
   return ip;
 }
 
-synth::SynthParams synthParams(const structure::ModalModel& modes,
-                               const std::vector<gear::GearParams>& gears,
+synth::SynthParams synthParams(const structure::ModalModel& modes, const std::vector<int>& flex,
                                const config::AnalysisParams& a, synth::Backend backend,
                                const loads::LoadRecovery& loads) {
-  // The flexible modes (index 2 on); the rigid ones come from the time history.
-  const int mf = modes.modes() - 2;
+  // The flexible modes; the rigid ones come from the time history.
+  const int mf = static_cast<int>(flex.size()), ng = modes.gears();
   synth::SynthParams p;
-  p.omega = modes.omega.tail(mf);
-  p.zeta = modes.zeta.tail(mf);
-  p.gen_mass = modes.gen_mass.tail(mf);
-  p.participation.resize(mf, static_cast<int>(gears.size()));
-  for (size_t g = 0; g < gears.size(); ++g) {
-    p.participation.col(static_cast<int>(g)) = modes.wRow(gears[g].node).tail(mf).transpose();
-  }
+  p.omega = modes.omega(flex);
+  p.zeta = modes.zeta(flex);
+  p.gen_mass = modes.gen_mass(flex);
+  p.participation.resize(mf, ng);
+  for (int g = 0; g < ng; ++g) p.participation.col(g) = modes.participation(g)(flex);
   p.dt = a.dt * a.fd_stride;
   p.window = a.window / a.fd_stride + 2;  // the most synthesis samples one window holds
   p.backend = backend;
   if (backend == synth::Backend::Fft) {
     // The load channels as outputs: fast modes go straight into transfer functions.
-    p.out_q = loads.mapQ().rightCols(mf);
-    p.out_v = loads.mapV().rightCols(mf);
-    p.out_a = loads.mapA().rightCols(mf);
+    p.out_q = loads.mapQ()(Eigen::placeholders::all, flex);
+    p.out_v = loads.mapV()(Eigen::placeholders::all, flex);
+    p.out_a = loads.mapA()(Eigen::placeholders::all, flex);
   }
   return p;
 }
@@ -119,9 +117,9 @@ Simulation::Simulation(const Model& model)
       th_modes_(model.modes.truncated(model.cfg.analysis.th_modes)),
       load_modes_(model.modes.truncated(hybrid_ ? model.cfg.analysis.fd_modes
                                                 : model.cfg.analysis.th_modes)),
-      th_(th_modes_, model.cfg.gears, model.statics, model.runway, model.cfg.motion,
+      th_(th_modes_, model.cfg.gears, model.statics, model.tracks, model.cfg.motion,
           model.cfg.analysis.dt, integratorParams(model.cfg.analysis)),
-      loads_(load_modes_, gearNodes(model.cfg.gears), model.cfg.cuts, model.cfg.output),
+      loads_(load_modes_),
       kept_loads_(loads_),
       gear_q_(model.cfg.output.gear_channels) {
   const auto& cfg = model.cfg;
@@ -129,7 +127,7 @@ Simulation::Simulation(const Model& model)
   for (loads::GearQuantity q : gear_q_) {
     for (const auto& g : cfg.gears) {
       names_.push_back(g.name + "." + loads::gearQuantityName(q));
-      units_.push_back(gearUnit(q));
+      units_.push_back(loads::gearQuantityUnit(q));
     }
   }
   names_.insert(names_.end(), loads_.names().begin(), loads_.names().end());
@@ -146,11 +144,18 @@ Simulation::Simulation(const Model& model)
   modal_ = stream::Chunk(w, 3 * th_.modes(), cfg.analysis.dt);
   gear_ = stream::Chunk(w, 4 * ng, cfg.analysis.dt);
   out_ = stream::Chunk(w, static_cast<int>(names_.size()), cfg.analysis.dt);
+  std::vector<double> loads0;
   for (int g = 0; g < ng; ++g) {
     fs0_.push_back(gear::strutForce(cfg.gears[g], model.statics.gears[g].stroke, 0.0).total());
+    loads0.push_back(model.statics.gears[g].load);
   }
+  // The load modes start static: their response to the time history's static strut loads.
+  q_load0_ = hybrid_ ? statics::staticResponse(load_modes_, loads0) : model.statics.q;
+  flex_ = load_modes_.flexible();
+  flex_pos_.assign(pl, -1);
+  for (size_t k = 0; k < flex_.size(); ++k) flex_pos_[flex_[k]] = static_cast<int>(k);
   if (hybrid_) {
-    synth_ = std::make_unique<synth::Synth>(synthParams(load_modes_, cfg.gears, a_, backend_, loads_));
+    synth_ = std::make_unique<synth::Synth>(synthParams(load_modes_, flex_, a_, backend_, loads_));
     const int k = cfg.analysis.fd_stride;
     const int wc = w / k + 2;
     const double fdt = cfg.analysis.dt * k;
@@ -163,11 +168,11 @@ Simulation::Simulation(const Model& model)
     // Load modes kept as modal outputs: rigid and every flexible mode not in the
     // synthesis's transfer functions (those are held at their statics here).
     std::vector<char> fast(pl, 0);
-    for (int j : synth_->fastModes()) fast[2 + j] = 1;
+    for (int j : synth_->fastModes()) fast[flex_[j]] = 1;
     for (int j = 0; j < pl; ++j) {
       if (!fast[j]) keep_.push_back(j);
     }
-    kept_loads_ = loads_.restricted(keep_, model.statics.q.head(pl));
+    kept_loads_ = loads_.restricted(keep_, q_load0_);
     load_modal_ = stream::Chunk(wc, 3 * static_cast<int>(keep_.size()), fdt);
     fast_out_ = stream::Chunk(wc, loads_.channels(), fdt);
   } else {
@@ -177,7 +182,7 @@ Simulation::Simulation(const Model& model)
   // Static values: the channels of the static state (q = q_0, rates and accelerations 0).
   stream::Chunk modal0(1, 3 * pl, cfg.analysis.dt), gear0(1, gear_.columns(), cfg.analysis.dt);
   modal0.rows = gear0.rows = 1;
-  modal0.data.row(0).head(pl) = model.statics.q.head(pl).transpose();
+  modal0.data.row(0).head(pl) = q_load0_.transpose();
   for (int g = 0; g < ng; ++g) {
     const auto& gs = model.statics.gears[g];
     gear0.data(0, g) = fs0_[g];
@@ -257,14 +262,14 @@ void Simulation::synthesize(SimulationState& st, const stream::Chunk& modal,
   load_modal_.rows = rows;
   for (int i = load_modal_.firstRowOf(every); i < rows; i += every) {
     for (int k = 0; k < pk; ++k) {
-      const int j = keep_[k];
-      if (j < 2) {
+      const int j = keep_[k], f = flex_pos_[j];
+      if (f < 0) {  // rigid: the time history's (its modes begin with every rigid one)
         for (int b = 0; b < 3; ++b) load_modal_.data(i, b * pk + k) = modal.data(i, b * pt + j);
         continue;
       }
-      load_modal_.data(i, k) = m_.statics.q(j) + syn_.data(i, j - 2);
-      load_modal_.data(i, pk + k) = syn_.data(i, mf + j - 2);
-      load_modal_.data(i, 2 * pk + k) = syn_.data(i, 2 * mf + j - 2);
+      load_modal_.data(i, k) = q_load0_(j) + syn_.data(i, f);
+      load_modal_.data(i, pk + k) = syn_.data(i, mf + f);
+      load_modal_.data(i, 2 * pk + k) = syn_.data(i, 2 * mf + f);
     }
   }
 }

@@ -33,6 +33,12 @@ Profile::Profile(const std::vector<NamedFeature>& features) {
     features_.push_back(std::visit(FeatureFactory{f.name}, f.params));
 }
 
+Profile::Profile(const std::vector<NamedFeature>& features, double y) {
+  for (const NamedFeature& f : features) {
+    if (f.seenAt(y)) features_.push_back(std::visit(FeatureFactory{f.name}, f.params));
+  }
+}
+
 ProfileSample Profile::evalOnPiece(double x, double x_piece) const {
   // Features superpose: heights and slopes add.
   ProfileSample sum{0.0, 0.0};

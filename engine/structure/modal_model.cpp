@@ -3,31 +3,68 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
+#include "taxidyn/common/error.hpp"
+
 namespace taxidyn::structure {
 
 const char* modeKindName(ModeKind k) {
   switch (k) {
     case ModeKind::Bounce: return "bounce";
     case ModeKind::Pitch: return "pitch";
+    case ModeKind::Roll: return "roll";
     case ModeKind::Flexible: return "flexible";
   }
   return "?";
 }
 
+const char* recoveryName(Recovery r) { return r == Recovery::ModeDisplacement ? "md" : "fs"; }
+
+const char* cutLoadUnit(CutLoad l) { return l == CutLoad::Shear ? "force" : "force*length"; }
+
+const char* pointQuantityName(PointQuantity q) {
+  switch (q) {
+    case PointQuantity::Displacement: return "w";
+    case PointQuantity::Acceleration: return "acc";
+    case PointQuantity::AccelerationG: return "acc_g";
+  }
+  return "?";
+}
+
+std::vector<int> ModalModel::flexible() const {
+  std::vector<int> f;
+  for (int j = 0; j < modes(); ++j) {
+    if (!isRigid(j)) f.push_back(j);
+  }
+  return f;
+}
+
 ModalModel ModalModel::truncated(int p) const {
-  ModalModel m{beam, {kind.begin(), kind.begin() + p}, omega.head(p), zeta.head(p),
-               gen_mass.head(p), phi.leftCols(p), grav_force.head(p)};
+  ModalModel m = *this;
+  m.kind.resize(p);
+  m.rigid.clear();
+  for (int j : rigid) {
+    if (j < p) m.rigid.push_back(j);
+  }
+  m.omega = omega.head(p);
+  m.zeta = zeta.head(p);
+  m.gen_mass = gen_mass.head(p);
+  m.applied = applied.head(p);
+  m.gear_rows = gear_rows.leftCols(p);
+  m.map_q = map_q.leftCols(p);
+  m.map_v = map_v.leftCols(p);
+  m.map_a = map_a.leftCols(p);
   return m;
 }
 
 namespace {
 
-// Sign rule (spec §1): w at node 1 positive, else the first non-negligible w.
-void fixSign(const Beam& beam, Eigen::Ref<Eigen::VectorXd> v) {
+// Sign rule (spec §1): w at the first node (in the order given) with a non-negligible
+// w is positive.
+void fixSign(const StickModel& s, Eigen::Ref<Eigen::VectorXd> v) {
   double wmax = 0.0;
-  for (int k = 0; k < beam.nodes(); ++k) wmax = std::max(wmax, std::abs(v(beam.wDof(k))));
-  for (int k = 0; k < beam.nodes(); ++k) {
-    const double w = v(beam.wDof(k));
+  for (int k = 0; k < s.nodes(); ++k) wmax = std::max(wmax, std::abs(v(s.dof(k, Dof::W))));
+  for (int k = 0; k < s.nodes(); ++k) {
+    const double w = v(s.dof(k, Dof::W));
     if (std::abs(w) >= 1e-9 * wmax) {
       if (w < 0) v = -v;
       return;
@@ -37,45 +74,302 @@ void fixSign(const Beam& beam, Eigen::Ref<Eigen::VectorXd> v) {
 
 }  // namespace
 
-ModalModel buildModalModel(const Beam& beam) {
-  const int n = beam.dofs();
-  const Eigen::MatrixXd& K = beam.K();
-  const Eigen::MatrixXd& M = beam.M();
+ModeShapes solveModes(const StickModel& s) {
+  const int n = s.dofs();
+  const Eigen::MatrixXd& K = s.K();
+  const Eigen::MatrixXd& M = s.M();
+  const double sym = s.symmetryFactor();
+  const bool roll = s.hasB() && !s.params().symmetric;
+  const int nr = roll ? 3 : 2;
 
-  // Rigid modes are constructed: bounce (w = 1) and pitch about the cg (w = x − x_cg, θ = 1).
-  Eigen::MatrixXd phi(n, n);
-  phi.setZero();
-  for (int k = 0; k < beam.nodes(); ++k) {
-    phi(beam.wDof(k), 0) = 1.0;
-    phi(beam.wDof(k), 1) = beam.x(k) - beam.xcg();
-    phi(beam.thetaDof(k), 1) = 1.0;
+  // Rigid modes, constructed: bounce (w = 1), pitch about the cg (w = x − x_cg, a = 1),
+  // roll about the cg (w = y − y_cg, b = 1). Pitch is the x field made M-orthogonal to
+  // bounce (that is what x_cg does); roll is Gram–Schmidt against both.
+  ModeShapes out;
+  out.phi.setZero(n, n);
+  out.kind.assign(n, ModeKind::Flexible);
+  out.omega.setZero(n);
+  out.gen_mass.setOnes(n);
+  out.kind[0] = ModeKind::Bounce;
+  out.kind[1] = ModeKind::Pitch;
+  for (int k = 0; k < s.nodes(); ++k) {
+    const StickNode& nd = s.params().nodes[k];
+    out.phi(s.dof(k, Dof::W), 0) = 1.0;
+    out.phi(s.dof(k, Dof::W), 1) = nd.x - s.xcg();
+    out.phi(s.dof(k, Dof::A), 1) = 1.0;
+    if (roll) {
+      out.phi(s.dof(k, Dof::W), 2) = nd.y - s.ycg();
+      if (s.dof(k, Dof::B) >= 0) out.phi(s.dof(k, Dof::B), 2) = 1.0;
+    }
   }
+  Eigen::VectorXd mr(nr);  // φᵀMφ of the structure as given (half, in a half-model)
+  mr(0) = out.phi.col(0).dot(M * out.phi.col(0));
+  mr(1) = out.phi.col(1).dot(M * out.phi.col(1));
+  if (roll) {
+    out.kind[2] = ModeKind::Roll;
+    for (int r = 0; r < 2; ++r) {
+      out.phi.col(2) -= (out.phi.col(r).dot(M * out.phi.col(2)) / mr(r)) * out.phi.col(r);
+    }
+    mr(2) = out.phi.col(2).dot(M * out.phi.col(2));
+  }
+  for (int r = 0; r < nr; ++r) out.gen_mass(r) = sym * mr(r);
 
-  // Flexible modes: generalized eigenproblem; the two lowest span the rigid space.
+  // Flexible modes: the generalized eigenproblem; its lowest nr span the rigid space.
   Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(K, M);
   const Eigen::VectorXd& lam = es.eigenvalues();
   const Eigen::MatrixXd& vec = es.eigenvectors();
-
-  ModalModel m{beam, std::vector<ModeKind>(n, ModeKind::Flexible), Eigen::VectorXd::Zero(n),
-               Eigen::VectorXd::Zero(n), Eigen::VectorXd::Ones(n), phi, Eigen::VectorXd()};
-  m.kind[0] = ModeKind::Bounce;
-  m.kind[1] = ModeKind::Pitch;
-  m.gen_mass(0) = phi.col(0).dot(M * phi.col(0));
-  m.gen_mass(1) = phi.col(1).dot(M * phi.col(1));
-  for (int j = 2; j < n; ++j) {
+  for (int j = nr; j < n; ++j) {
     Eigen::VectorXd v = vec.col(j);
-    // Remove any rigid content left by round-off, then unit generalized mass.
-    for (int r = 0; r < 2; ++r) {
-      v -= (phi.col(r).dot(M * v) / m.gen_mass(r)) * phi.col(r);
-    }
-    v /= std::sqrt(v.dot(M * v));
-    fixSign(beam, v);
-    m.phi.col(j) = v;
-    m.omega(j) = std::sqrt(std::max(lam(j), 0.0));
-    m.zeta(j) = beam.params().damping;
+    // Remove any rigid content left by round-off, then unit generalized mass (whole aircraft).
+    for (int r = 0; r < nr; ++r) v -= (out.phi.col(r).dot(M * v) / mr(r)) * out.phi.col(r);
+    v /= std::sqrt(sym == 1.0 ? v.dot(M * v) : sym * v.dot(M * v));
+    fixSign(s, v);
+    out.phi.col(j) = v;
+    out.omega(j) = std::sqrt(std::max(lam(j), 0.0));
   }
-  m.grav_force = m.phi.transpose() * beam.gravityLoad();
+  return out;
+}
+
+namespace {
+
+// The parts of a tree on either side of a cut: nodes and elements of the free body.
+struct FreeBodySets {
+  std::vector<char> node, element;
+};
+
+FreeBodySets freeBody(const StickModel& s, const CutParams& cut, const std::string& key) {
+  const StickElement& ce = s.params().elements[cut.element];
+  const int other = ce.a == cut.node ? ce.b : ce.a;
+  FreeBodySets fb{std::vector<char>(s.nodes(), 0), std::vector<char>(s.elements(), 0)};
+  // Grow from the free body's seed through every element but the cut one.
+  const int seed = cut.free_body == FreeBody::NodeSide ? cut.node : other;
+  const int excluded = cut.free_body == FreeBody::NodeSide ? other : cut.node;
+  fb.node[seed] = 1;
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (int e = 0; e < s.elements(); ++e) {
+      if (e == cut.element || fb.element[e]) continue;
+      const StickElement& el = s.params().elements[e];
+      if (fb.node[el.a] || fb.node[el.b]) {
+        fb.element[e] = 1;
+        fb.node[el.a] = fb.node[el.b] = 1;
+        grew = true;
+      }
+    }
+  }
+  if (fb.node[excluded])
+    throw ConfigError("", key,
+                      "the structure has a loop through element " + ce.name +
+                          ", so a cut there does not split it; expected a tree for force summation (or recovery = [\"md\"])");
+  if (cut.free_body == FreeBody::ElementSide) fb.element[cut.element] = 1;
+  return fb;
+}
+
+// Rigid virtual motion of the free body for a load component: translation (V),
+// rotation about the normal through the cut point (M), about the axis (T).
+Eigen::Vector3d virtualMotion(const StickModel& s, const CutParams& cut, int node) {
+  if (cut.load == CutLoad::Shear) return {1.0, 0.0, 0.0};
+  const Eigen::Vector2d e = s.direction(cut.element);
+  const Eigen::Vector2d d = cut.load == CutLoad::Moment ? e : Eigen::Vector2d(-e.y(), e.x());
+  const StickNode& p = s.params().nodes[node];
+  const StickNode& c = s.params().nodes[cut.node];
+  return {d.x() * (p.x - c.x) + d.y() * (p.y - c.y), d.x(), d.y()};
+}
+
+// The cut's component of the element's local end forces: V is the force of the other
+// part on the free body; M and T are the element's own (sagging, twisting) at that end.
+Eigen::Matrix<double, 6, 1> cutSelector(const StickModel& s, const CutParams& cut) {
+  const bool at_b = cut.node == s.params().elements[cut.element].b;
+  Eigen::Matrix<double, 6, 1> sel = Eigen::Matrix<double, 6, 1>::Zero();
+  if (cut.load == CutLoad::Shear) sel(at_b ? 2 : 0) = cut.free_body == FreeBody::ElementSide ? 1.0 : -1.0;
+  if (cut.load == CutLoad::Moment) sel(at_b ? 3 : 1) = at_b ? 1.0 : -1.0;
+  if (cut.load == CutLoad::Torsion) sel(at_b ? 5 : 4) = at_b ? 1.0 : -1.0;
+  return sel;
+}
+
+class MapBuilder {
+ public:
+  MapBuilder(const StickModel& s, const ModeShapes& sh, const ModalModel& m, ModalModel& out)
+      : s_(s), sh_(sh), m_(m), out_(out) {}
+
+  // Row of w at a node plus a rigid arm.
+  Eigen::RowVectorXd pointRow(int node, double dx, double dy) const {
+    Eigen::RowVectorXd r = sh_.phi.row(s_.dof(node, Dof::W));
+    if (dx != 0.0) r += dx * sh_.phi.row(s_.dof(node, Dof::A));
+    if (dy != 0.0 && s_.dof(node, Dof::B) >= 0) r += dy * sh_.phi.row(s_.dof(node, Dof::B));
+    return r;
+  }
+
+  int addRow(const std::string& name, const std::string& unit) {
+    out_.channel_names.push_back(name);
+    out_.channel_units.push_back(unit);
+    return static_cast<int>(out_.channel_names.size()) - 1;
+  }
+
+  void addCut(const CutParams& cut, Recovery rec, const std::vector<int>& gear_nodes, const std::string& key) {
+    const int row = addRow(cut.name + "." + recoveryName(rec), cutLoadUnit(cut.load));
+    const StickElement& ce = s_.params().elements[cut.element];
+    const bool at_b = cut.node == ce.b;
+    // Whole aircraft: a half-model's centreline elements carry both halves.
+    const double mu = s_.onCentreline(ce) ? 2.0 : 1.0;
+    if (rec == Recovery::ModeDisplacement) {
+      // md: the cut's row of k_e·u_e (source Eq. 24).
+      const Eigen::Matrix<double, 6, 1> sel = cutSelector(s_, cut);
+      const Eigen::Matrix<double, 1, 6> krow = sel.transpose() * s_.ke(cut.element) * s_.transform(cut.element);
+      const Eigen::Matrix<int, 6, 1> d = s_.nodeDofs(cut.element);
+      for (int k = 0; k < 6; ++k) {
+        if (d(k) >= 0) out_.map_q.row(row) += krow(k) * sh_.phi.row(d(k));
+      }
+      if (mu != 1.0) out_.map_q.row(row) *= mu;
+      return;
+    }
+
+    // fs: equilibrium of the free body, moments about the cut point. With r its rigid
+    // virtual motion, the generalized force of the other part on it is
+    //   Q = Σ_{e∈E} r_eᵀ m_e (ü_e + g_e) + Σ_masses r_kᵀ M_k (ü_k + g) − Σ_gears r_k·F + Σ_N r_kᵀ (C u̇)_k.
+    const FreeBodySets fb = freeBody(s_, cut, key);
+    const double sign = cut.load == CutLoad::Shear || (at_b != (cut.free_body == FreeBody::NodeSide)) ? 1.0 : -1.0;
+    const double f = sign * mu;
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(s_.dofs());  // Σ r_eᵀ m_e (global)
+    double c = 0.0;
+    for (int e = 0; e < s_.elements(); ++e) {
+      if (!fb.element[e]) continue;
+      const StickElement& el = s_.params().elements[e];
+      const Eigen::Vector3d ra = virtualMotion(s_, cut, el.a), rb = virtualMotion(s_, cut, el.b);
+      Eigen::Matrix<double, 6, 1> rg;
+      rg << ra, rb;
+      const Eigen::Matrix<double, 6, 1> rl = s_.transform(e) * rg;
+      // Bending and torsion blocks apart (the bending block is the reference's 4×4).
+      const Eigen::Matrix4d mb = s_.me(e).topLeftCorner<4, 4>();
+      const Eigen::Vector4d rb4 = rl.head<4>();
+      const Eigen::Vector4d mr = mb * rb4;
+      const Eigen::Vector2d mt = s_.me(e).bottomRightCorner<2, 2>() * rl.tail<2>();
+      Eigen::Matrix<double, 6, 1> ml;
+      ml << mr, mt;
+      const Eigen::Matrix<double, 6, 1> mg = s_.transform(e).transpose() * ml;
+      const Eigen::Matrix<int, 6, 1> d = s_.nodeDofs(e);
+      for (int k = 0; k < 6; ++k) {
+        if (d(k) >= 0) z(d(k)) += mg(k);
+      }
+      const Eigen::Vector4d we = mb * Eigen::Vector4d(s_.params().gravity, 0.0, s_.params().gravity, 0.0);
+      c += rb4.dot(we);
+    }
+    for (int i = 0; i < static_cast<int>(s_.params().masses.size()); ++i) {
+      const LumpedMass& lm = s_.params().masses[i];
+      if (!fb.node[lm.node]) continue;
+      const Eigen::Vector3d r = virtualMotion(s_, cut, lm.node);
+      const Eigen::Vector3d mr3 = s_.lumpedMatrix(i) * r;
+      const Eigen::Matrix<int, 3, 1> d = s_.dofs3(lm.node);
+      for (int k = 0; k < 3; ++k) {
+        if (d(k) >= 0) z(d(k)) += mr3(k);
+      }
+      c += mr3(0) * s_.params().gravity;
+    }
+    Eigen::VectorXd rho = Eigen::VectorXd::Zero(s_.dofs());  // r at the free body's nodes
+    for (int k = 0; k < s_.nodes(); ++k) {
+      if (!fb.node[k]) continue;
+      const Eigen::Vector3d r = virtualMotion(s_, cut, k);
+      const Eigen::Matrix<int, 3, 1> d = s_.dofs3(k);
+      for (int i = 0; i < 3; ++i) {
+        if (d(i) >= 0) rho(d(i)) = r(i);
+      }
+    }
+    out_.map_a.row(row) = z.transpose() * sh_.phi;
+    // Modal damping forces C·u̇ = M Σ_j φ_j 2ζ_jω_j q̇_j at the free body's DOFs.
+    const Eigen::RowVectorXd rm = rho.transpose() * s_.M() * sh_.phi;
+    out_.map_v.row(row) = rm.cwiseProduct((2.0 * m_.zeta.cwiseProduct(m_.omega)).transpose());
+    out_.map_c(row) = c;
+    for (size_t g = 0; g < gear_nodes.size(); ++g) {
+      const int k = gear_nodes[g];
+      if (fb.node[k]) out_.map_f(row, g) = -virtualMotion(s_, cut, k)(0) * (m_.gear_count[g] / s_.symmetryFactor());
+    }
+    if (f != 1.0) {
+      out_.map_a.row(row) *= f;
+      out_.map_v.row(row) *= f;
+      out_.map_f.row(row) *= f;
+      out_.map_c(row) *= f;
+    }
+  }
+
+ private:
+  const StickModel& s_;
+  const ModeShapes& sh_;
+  const ModalModel& m_;
+  ModalModel& out_;
+};
+
+}  // namespace
+
+ModalModel buildModalModel(const StickModel& s, const ModeShapes& sh, const ModelRequest& req) {
+  const int n = static_cast<int>(sh.omega.size());
+  const double sym = s.symmetryFactor();
+  ModalModel m;
+  m.kind = sh.kind;
+  m.omega = sh.omega;
+  m.gen_mass = sh.gen_mass;
+  m.zeta.setZero(n);
+  for (int j = 0; j < n; ++j) {
+    if (m.kind[j] == ModeKind::Flexible) {
+      m.zeta(j) = s.params().damping;
+    } else {
+      m.rigid.push_back(j);
+    }
+  }
+  m.applied = sh.phi.transpose() * s.gravityLoad();
+  if (sym != 1.0) m.applied *= sym;
+  m.gravity = s.params().gravity;
+  m.weight = sym * s.totalMass() * s.params().gravity;
+
+  // Gear attachments: w rows; off the plane of a half-model a gear and its twin.
+  const int ng = static_cast<int>(req.gear_nodes.size());
+  m.gear_rows.resize(ng, n);
+  for (int g = 0; g < ng; ++g) {
+    const int k = req.gear_nodes[g];
+    m.gear_rows.row(g) = sh.phi.row(s.dof(k, Dof::W));
+    m.gear_count.push_back(s.params().symmetric && !s.onCentreline(k) ? 2.0 : 1.0);
+  }
+
+  // Channels: every cut with every recovery, then the points' quantities.
+  int nc = static_cast<int>(req.cuts.size() * req.recovery.size());
+  for (const PointParams& p : req.points) nc += static_cast<int>(p.quantities.size());
+  m.map_q.setZero(nc, n);
+  m.map_v.setZero(nc, n);
+  m.map_a.setZero(nc, n);
+  m.map_f.setZero(nc, ng);
+  m.map_c.setZero(nc);
+  MapBuilder b(s, sh, m, m);
+  for (const CutParams& cut : req.cuts) {
+    for (Recovery rec : req.recovery) b.addCut(cut, rec, req.gear_nodes, "cut." + cut.name);
+  }
+  for (const PointParams& p : req.points) {
+    const Eigen::RowVectorXd r = b.pointRow(p.node, p.dx, p.dy);
+    for (PointQuantity q : p.quantities) {
+      const std::string unit = q == PointQuantity::Displacement ? "length" : q == PointQuantity::Acceleration ? "length/time^2" : "g";
+      const int row = b.addRow(p.name + "." + pointQuantityName(q), unit);
+      if (q == PointQuantity::Displacement) m.map_q.row(row) = r;
+      if (q == PointQuantity::Acceleration) m.map_a.row(row) = r;
+      if (q == PointQuantity::AccelerationG) m.map_a.row(row) = r / s.params().gravity;
+    }
+  }
   return m;
+}
+
+}  // namespace taxidyn::structure
+
+namespace taxidyn::structure {
+
+double exactCutLoad(const StickModel& s, const CutParams& cut, const Eigen::VectorXd& u, const Eigen::VectorXd& udd) {
+  const Eigen::Matrix<int, 6, 1> d = s.nodeDofs(cut.element);
+  Eigen::Matrix<double, 6, 1> ug, ag;
+  for (int k = 0; k < 6; ++k) {
+    ug(k) = d(k) >= 0 ? u(d(k)) : 0.0;
+    ag(k) = d(k) >= 0 ? udd(d(k)) : 0.0;
+  }
+  const auto& t = s.transform(cut.element);
+  const Eigen::Matrix<double, 6, 1> f =
+      s.ke(cut.element) * (t * ug) + s.me(cut.element) * (t * ag) + s.elementWeight(cut.element);
+  const double mu = s.onCentreline(s.params().elements[cut.element]) ? 2.0 : 1.0;
+  return mu * cutSelector(s, cut).dot(f);
 }
 
 }  // namespace taxidyn::structure

@@ -35,7 +35,7 @@ constexpr double d1 = -12715105075.0 / 11282082432, d3 = 87487479700.0 / 3270041
 double TimeHistory::nextBreakTime(double t) const {
   double tb = runway::kNoBreak;
   for (int g = 0; g < gears(); ++g) {
-    const double xb = runway_->nextBreak(gearPosition(g, t));
+    const double xb = tracks_[g]->nextBreak(gearPosition(g, t));
     if (xb < runway::kNoBreak) tb = std::min(tb, (xb - x0_[g]) / speed_);
   }
   return tb;

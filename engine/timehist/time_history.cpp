@@ -10,28 +10,33 @@ namespace taxidyn::timehist {
 
 TimeHistory::TimeHistory(const structure::ModalModel& modes,
                          const std::vector<gear::GearParams>& gears,
-                         const StaticEquilibrium& statics, const runway::Profile& runway,
-                         const MotionParams& motion, double dt, IntegratorParams ip)
+                         const statics::StaticEquilibrium& statics,
+                         const std::vector<runway::Profile>& tracks, const MotionParams& motion,
+                         double dt, IntegratorParams ip)
     : p_(modes.modes()),
       gears_(gears),
-      runway_(&runway),
       speed_(motion.speed),
       dt_(dt),
       ip_(ip) {
   const int ng = static_cast<int>(gears.size());
-  const double fore = modes.beam.x(gears.front().node);
+  double fore = gears.front().x;
+  for (const gear::GearParams& gp : gears) fore = std::min(fore, gp.x);
   phig_.resize(p_, ng);
+  partic_.resize(p_, ng);
   for (int g = 0; g < ng; ++g) {
     const gear::GearParams& gp = gears[g];
     const gear::GearStatic& gs = statics.gears[g];
     // Gears behind the foremost one start behind it on the runway.
-    x0_.push_back(motion.start - (modes.beam.x(gp.node) - fore));
+    x0_.push_back(motion.start - (gp.x - fore));
+    tracks_.push_back(&tracks[g]);
+    r0_.push_back(statics.runway_height[g]);
     s0_.push_back(gs.stroke);
     delta0_.push_back(gs.tire_deflection);
     fs0_.push_back(gear::strutForce(gp, gs.stroke, 0.0).total());
     ft0_.push_back(gear::tireForce(gp, gs.tire_deflection, 0.0));
-    mu_.push_back(gp.unsprung_weight / modes.beam.params().gravity);
-    phig_.col(g) = modes.wRow(gp.node).transpose();
+    mu_.push_back(gp.unsprung_weight / modes.gravity);
+    phig_.col(g) = modes.gear_rows.row(g).transpose();
+    partic_.col(g) = modes.participation(g);
   }
   q0_ = statics.q.head(p_);
   c_ = 2.0 * modes.zeta.cwiseProduct(modes.omega);
@@ -154,8 +159,8 @@ void TimeHistory::rhsWithStrutForces(int k, const Eigen::VectorXd& x, const doub
     const double zu = x(iu + g), zud = x(iv + g);
     const double s = s_k[g], sd = sd_k[g], fs = bat_f_[k * ng + g];
     // Tire on the runway piece under the wheel.
-    const runway::ProfileSample r = runway_->evalOnPiece(gearPosition(g, t), x_piece[g]);
-    const double delta = delta0_[g] + r.height - zu;
+    const runway::ProfileSample r = tracks_[g]->evalOnPiece(gearPosition(g, t), x_piece[g]);
+    const double delta = delta0_[g] + (r.height - r0_[g]) - zu;
     const double deltad = r.slope * speed_ - zud;
     const double ft = gear::tireForce(gp, delta, deltad);
     if (!std::isfinite(ft)) {
@@ -171,7 +176,7 @@ void TimeHistory::rhsWithStrutForces(int k, const Eigen::VectorXd& x, const doub
   // Modal equations in increments about the static state.
   for (int j = 0; j < p_; ++j) {
     double f = 0.0;
-    for (int g = 0; g < ng; ++g) f += phig_(j, g) * dfs_[g];
+    for (int g = 0; g < ng; ++g) f += partic_(j, g) * dfs_[g];
     xdot(j) = x(p_ + j);
     xdot(p_ + j) = minv_(j) * f - c_(j) * x(p_ + j) - k_(j) * x(j);
   }
@@ -188,8 +193,8 @@ void TimeHistory::processRk4(TimeHistoryState& st, int rows, stream::Chunk& moda
     breaks_.clear();
     breaks_.push_back(a);
     for (int g = 0; g < ng && ip_.breaks == Breakpoints::Split; ++g) {
-      double xb = runway_->nextBreak(gearPosition(g, a));
-      for (; xb < runway::kNoBreak; xb = runway_->nextBreak(xb)) {
+      double xb = tracks_[g]->nextBreak(gearPosition(g, a));
+      for (; xb < runway::kNoBreak; xb = tracks_[g]->nextBreak(xb)) {
         const double tb = (xb - x0_[g]) / speed_;
         if (tb >= b - eps) break;
         if (tb > a + eps) breaks_.push_back(tb);

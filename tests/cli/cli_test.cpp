@@ -74,9 +74,15 @@ TEST(Cli, ModesListsAllTwentySixWithFrequencies) {
 TEST(Cli, StaticPrintsGearLoadsFromRigidBodyStatics) {
   const Result r = cli("static " + reference());
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("nose,15798.85714285714"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("main,39497.14285714285"), std::string::npos) << r.out;
+  // One table: the run's statics (loads by rigid-body statics, W·200/700 and W·500/700
+  // whatever the modes) and the all-mode column (md at node 9 is 15967 in 14 modes,
+  // 18761 in all 26: spec §6a).
+  EXPECT_EQ(r.out.rfind("quantity,run,all_modes\n", 0), 0u) << r.out;
+  EXPECT_NE(r.out.find("nose.load,15798.85714285714"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("main.load,39497.14285714285"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("V9_fore.fs,21065.1428571428"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("V9_fore.md,15966.8"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(",18761.1"), std::string::npos) << r.out;
 }
 
 TEST(Cli, CheckAcceptsTheReferenceConfig) {

@@ -78,10 +78,12 @@ TEST(ReferenceConfig, GivesTheSpecStructure) {
   EXPECT_EQ(c.beam.ei, 2.9e9);
   EXPECT_EQ(c.beam.damping, 0.02);
   // Spec §1: 4608 lbf per 100 in element, m̄ = 4608/(g·L); total 55 296 lbf.
-  const structure::Beam beam(c.beam);
-  EXPECT_NEAR(beam.massPerLength(), 4608.0 / (386.088 * 100.0), 1e-15);
+  const structure::StickModel beam(c.stick);
+  ASSERT_EQ(beam.elements(), 12);
+  EXPECT_NEAR(c.stick.elements[0].mass_per_length, 4608.0 / (386.088 * 100.0), 1e-15);
   EXPECT_NEAR(beam.totalMass(), 55296.0 / 386.088, 1e-10);
-  EXPECT_EQ(beam.x(8), 800.0);
+  EXPECT_EQ(c.stick.nodes[8].x, 800.0);
+  EXPECT_NEAR(beam.xcg(), 600.0, 1e-12 * 600.0);
 }
 
 TEST(ReferenceConfig, GivesTheSpecGearsNoseThenMain) {
@@ -148,24 +150,29 @@ TEST(ReferenceConfig, GivesTheStudyCutsSortedByNode) {
   const RunConfig c = loadConfig(kReference);
   ASSERT_EQ(c.cuts.size(), 3u);
   EXPECT_EQ(c.cuts[0].name, "M4_aft");
+  // Aft of node a: element a at its fore end, the node's side the free body (fore part);
+  // fore of node b: element b−1 at its aft end, that element's side the free body.
+  using structure::CutLoad, structure::FreeBody;
   EXPECT_EQ(c.cuts[0].node, 3);
-  EXPECT_EQ(c.cuts[0].side, loads::CutSide::Aft);
-  EXPECT_EQ(c.cuts[0].load, loads::CutLoad::Moment);
+  EXPECT_EQ(c.cuts[0].element, 3);
+  EXPECT_EQ(c.cuts[0].free_body, FreeBody::NodeSide);
+  EXPECT_EQ(c.cuts[0].load, CutLoad::Moment);
   EXPECT_EQ(c.cuts[1].name, "V5_aft");
   EXPECT_EQ(c.cuts[1].node, 4);
-  EXPECT_EQ(c.cuts[1].side, loads::CutSide::Aft);
-  EXPECT_EQ(c.cuts[1].load, loads::CutLoad::Shear);
+  EXPECT_EQ(c.cuts[1].element, 4);
+  EXPECT_EQ(c.cuts[1].free_body, FreeBody::NodeSide);
+  EXPECT_EQ(c.cuts[1].load, CutLoad::Shear);
   EXPECT_EQ(c.cuts[2].name, "V9_fore");
   EXPECT_EQ(c.cuts[2].node, 8);
-  EXPECT_EQ(c.cuts[2].side, loads::CutSide::Fore);
-  EXPECT_EQ(c.cuts[2].load, loads::CutLoad::Shear);
+  EXPECT_EQ(c.cuts[2].element, 7);
+  EXPECT_EQ(c.cuts[2].free_body, FreeBody::ElementSide);
+  EXPECT_EQ(c.cuts[2].load, CutLoad::Shear);
   const std::vector<loads::GearQuantity> gq{loads::GearQuantity::StrutForce, loads::GearQuantity::TireForce,
                                             loads::GearQuantity::Stroke};
   EXPECT_EQ(c.output.gear_channels, gq);
-  const std::vector<loads::Recovery> rec{loads::Recovery::ModeDisplacement, loads::Recovery::ForceSummation};
+  const std::vector<structure::Recovery> rec{structure::Recovery::ModeDisplacement, structure::Recovery::ForceSummation};
   EXPECT_EQ(c.output.recovery, rec);
-  EXPECT_TRUE(c.output.displacement_nodes.empty());
-  EXPECT_TRUE(c.output.acceleration_nodes.empty());
+  EXPECT_TRUE(c.points.empty());
 }
 
 TEST(NodePosition, XOnANodeGivesThatNode) {
@@ -219,8 +226,12 @@ TEST(Ordering, OutputListsComeInChannelOrderAndZeroBased) {
       "ref.toml");
   const std::vector<loads::GearQuantity> gq{loads::GearQuantity::StrutForce, loads::GearQuantity::StrokeRate};
   EXPECT_EQ(c.output.gear_channels, gq);
-  EXPECT_EQ(c.output.recovery, std::vector<loads::Recovery>{loads::Recovery::ForceSummation});
-  EXPECT_EQ(c.output.displacement_nodes, (std::vector<int>{0, 4, 12}));
+  EXPECT_EQ(c.output.recovery, std::vector<structure::Recovery>{structure::Recovery::ForceSummation});
+  ASSERT_EQ(c.points.size(), 3u);
+  EXPECT_EQ(c.points[0].node, 0);
+  EXPECT_EQ(c.points[1].node, 4);
+  EXPECT_EQ(c.points[2].node, 12);
+  EXPECT_EQ(c.points[2].name, "node13");
 }
 
 // One edit of the reference text and the error it must give.
@@ -376,8 +387,9 @@ TEST(Overrides, SetValuesBeforeValidation) {
   EXPECT_EQ(loadConfig(kReference, {"motion.speed=600.0"}).motion.speed, 600.0);
   EXPECT_EQ(loadConfig(kReference, {"analysis.method=hybrid"}).analysis.method, Method::Hybrid);
   EXPECT_EQ(loadConfig(kReference, {"analysis.method=\"hybrid\""}).analysis.method, Method::Hybrid);
-  EXPECT_EQ(loadConfig(kReference, {"output.displacement_nodes=[1, 13]"}).output.displacement_nodes,
-            (std::vector<int>{0, 12}));
+  const RunConfig nodes = loadConfig(kReference, {"output.displacement_nodes=[1, 13]"});
+  ASSERT_EQ(nodes.points.size(), 2u);
+  EXPECT_EQ(nodes.points[1].node, 12);
   // Later overrides win.
   EXPECT_EQ(loadConfig(kReference, {"motion.speed=600", "motion.speed=700"}).motion.speed, 700.0);
 }

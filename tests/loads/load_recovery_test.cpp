@@ -15,14 +15,18 @@ constexpr double kW = 46.08;                        // weight per length
 constexpr double kRnose = kWeight * 200.0 / 700.0;  // rigid-body statics
 constexpr double kRmain = kWeight * 500.0 / 700.0;
 
-// Every cut a beam has: shear and moment just fore and just aft of every node.
-std::vector<loads::CutParams> allCuts(int nodes) {
-  std::vector<loads::CutParams> cuts;
-  for (int k = 0; k < nodes; ++k) {
-    for (auto side : {loads::CutSide::Fore, loads::CutSide::Aft}) {
-      if ((side == loads::CutSide::Fore && k == 0) || (side == loads::CutSide::Aft && k == nodes - 1)) continue;
-      for (auto load : {loads::CutLoad::Shear, loads::CutLoad::Moment}) {
-        cuts.push_back({"c" + std::to_string(cuts.size()), k, side, load});
+// Every cut a structure has: at both ends of every element, with either free body,
+// shear and moment (and torsion where the element has gj).
+std::vector<structure::CutParams> allCuts(const structure::StickParams& st) {
+  using structure::CutLoad, structure::FreeBody;
+  std::vector<structure::CutParams> cuts;
+  for (int e = 0; e < static_cast<int>(st.elements.size()); ++e) {
+    for (int node : {st.elements[e].a, st.elements[e].b}) {
+      for (FreeBody fb : {FreeBody::ElementSide, FreeBody::NodeSide}) {
+        for (CutLoad load : {CutLoad::Shear, CutLoad::Moment, CutLoad::Torsion}) {
+          if (load == CutLoad::Torsion && !(st.elements[e].gj > 0)) continue;
+          cuts.push_back({"c" + std::to_string(cuts.size()), e, node, fb, load});
+        }
       }
     }
   }
@@ -39,51 +43,66 @@ double staticChannel(const run::Simulation& sim, const std::string& name) {
 
 }  // namespace
 
-TEST(LoadRecovery, ForceSummationEqualsExactElementForcesWithAllModes) {
-  const run::Model m = run::buildModel(taxidyn::testing::referenceConfig());
-  const int p = m.modes.modes();
-  const auto& beam = m.modes.beam;
-  const double dt = 0.00025;
-  timehist::TimeHistory th(m.modes, m.cfg.gears, m.statics, m.runway, m.cfg.motion, dt);
-  std::vector<int> gear_nodes;
-  for (const auto& g : m.cfg.gears) gear_nodes.push_back(g.node);
-  const std::vector<loads::CutParams> cuts = allCuts(beam.nodes());
-  loads::OutputParams out;
-  out.recovery = {loads::Recovery::ForceSummation};
-  const loads::LoadRecovery rec(m.modes, gear_nodes, cuts, out);
+// Largest |fs − exact element force| over every cut of `cfg`'s structure, relative to
+// the largest exact load, over `seconds` of its direct time history with all modes;
+// and (beam only) the shear jump across `jump_node` against its gear's strut force.
+struct FsCheck {
+  double worst = 0, scale = 0, jump_err = 0;
+};
 
+FsCheck forceSummationAgainstExact(config::RunConfig cfg, double seconds, int jump_node = -1, int jump_gear = -1) {
+  const structure::StickModel stick(cfg.stick);
+  const structure::ModeShapes sh = structure::solveModes(stick);
+  const int p = static_cast<int>(sh.omega.size());
+  cfg.analysis.method = config::Method::TimeHistory;
+  cfg.analysis.th_modes = p;
+  cfg.cuts = allCuts(cfg.stick);
+  cfg.output.recovery = {structure::Recovery::ForceSummation};
+  const run::Model m = run::buildModel(cfg);
+  const double dt = 0.00025;
+  timehist::TimeHistory th(m.modes, m.cfg.gears, m.statics, m.tracks, m.cfg.motion, dt);
+  const loads::LoadRecovery rec(m.modes);
+  const auto& cuts = m.cfg.cuts;
   const int w = 2000;
   stream::Chunk modal(w, 3 * p, dt), gear(w, 4 * th.gears(), dt), y(w, rec.channels(), dt);
   timehist::TimeHistoryState st = th.initialState();
-  double worst = 0, scale = 0, jump_err = 0;
+  FsCheck r;
   const Eigen::VectorXd c2 = 2.0 * m.modes.zeta.cwiseProduct(m.modes.omega);
-  while (st.step < 20000) {  // 5 s: the nose gear over the mat's ramps and top
+  while (st.step < std::lround(seconds / dt)) {
     th.process(st, w, modal, gear);
     rec.apply(modal, gear, y, 0);
     for (int i = 0; i < w; i += 50) {
       const Eigen::VectorXd q = modal.data.row(i).segment(0, p).transpose();
       const Eigen::VectorXd qd = modal.data.row(i).segment(p, p).transpose();
       const Eigen::VectorXd qdd = modal.data.row(i).segment(2 * p, p).transpose();
-      const Eigen::VectorXd u = m.modes.phi * q, udd = m.modes.phi * qdd;
+      const Eigen::VectorXd u = sh.phi * q, udd = sh.phi * qdd;
       for (size_t c = 0; c < cuts.size(); ++c) {
-        const double exact = loads::cutValue(cuts[c], loads::elementEndForces(beam, loads::cutElement(cuts[c]), u, udd));
-        worst = std::max(worst, std::abs(y.data(i, c) - exact));
-        scale = std::max(scale, std::abs(exact));
+        const double exact = structure::exactCutLoad(stick, cuts[c], u, udd);
+        r.worst = std::max(r.worst, std::abs(y.data(i, c) - exact));
+        r.scale = std::max(r.scale, std::abs(exact));
       }
-      // Shear just fore minus just aft of the main-gear node: strut force less the node's damping force.
-      const int node = m.cfg.gears[1].node;
-      const Eigen::VectorXd cu = beam.M() * (m.modes.phi * c2.cwiseProduct(qd));
+      if (jump_node < 0) continue;
+      // Shear just fore minus just aft of a gear node: strut force less the node's damping force.
+      const Eigen::VectorXd cu = stick.M() * (sh.phi * c2.cwiseProduct(qd));
       double v_fore = NAN, v_aft = NAN;
       for (size_t c = 0; c < cuts.size(); ++c) {
-        if (cuts[c].node != node || cuts[c].load != loads::CutLoad::Shear) continue;
-        (cuts[c].side == loads::CutSide::Fore ? v_fore : v_aft) = y.data(i, c);
+        if (cuts[c].node != jump_node || cuts[c].load != structure::CutLoad::Shear) continue;
+        if (cuts[c].element == jump_node - 1 && cuts[c].free_body == structure::FreeBody::ElementSide) v_fore = y.data(i, c);
+        if (cuts[c].element == jump_node && cuts[c].free_body == structure::FreeBody::NodeSide) v_aft = y.data(i, c);
       }
-      jump_err = std::max(jump_err, std::abs((v_fore - v_aft) - (gear.data(i, 1) - cu(beam.wDof(node)))));
+      r.jump_err = std::max(r.jump_err, std::abs((v_fore - v_aft) - (gear.data(i, jump_gear) - cu(stick.dof(jump_node, structure::Dof::W)))));
     }
   }
-  std::printf("fs vs exact f_e, 26 modes: max error %.3e of max |load| %.3e\n", worst, scale);
-  EXPECT_LT(worst, 1e-9 * scale);
-  EXPECT_LT(jump_err, 1e-9 * kWeight);
+  return r;
+}
+
+TEST(LoadRecovery, ForceSummationEqualsExactElementForcesWithAllModes) {
+  // 5 s: the nose gear over the mat's ramps and top.
+  const config::RunConfig cfg = taxidyn::testing::referenceConfig();
+  const FsCheck r = forceSummationAgainstExact(cfg, 5.0, cfg.gears[1].node, 1);
+  std::printf("fs vs exact f_e, 26 modes: max error %.3e of max |load| %.3e\n", r.worst, r.scale);
+  EXPECT_LT(r.worst, 1e-9 * r.scale);
+  EXPECT_LT(r.jump_err, 1e-9 * kWeight);
 }
 
 TEST(LoadRecovery, ForceSummationStaticsEqualHandStaticsForAnyModeCount) {

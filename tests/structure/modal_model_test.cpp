@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "taxidyn/structure/beam.hpp"
 #include "taxidyn/structure/modal_model.hpp"
 
 using namespace taxidyn::structure;
@@ -14,6 +15,14 @@ BeamParams reference(int elements = 12) {
   BeamParams p;
   p.elements = elements;
   return p;
+}
+
+// The modal model of a beam (all modes), gears at nodes 2 and 9 when it has them.
+ModalModel beamModel(const BeamParams& p) {
+  const StickModel s(beamStick(p));
+  ModelRequest req;
+  if (p.elements >= 8) req.gear_nodes = {1, 8};
+  return buildModalModel(s, solveModes(s), req);
 }
 
 double hz(const ModalModel& m, int j) { return m.omega(j) / (2 * M_PI); }
@@ -38,7 +47,7 @@ double analyticOmega(const BeamParams& p, int n) {
 }  // namespace
 
 TEST(ModalModel, ReferenceFrequenciesMatchSpec) {
-  const ModalModel m = buildModalModel(Beam(reference()));
+  const ModalModel m = beamModel(reference());
   ASSERT_EQ(m.modes(), 26);
   EXPECT_NEAR(hz(m, 2), 0.3855, 0.0005);    // first flexible
   EXPECT_NEAR(hz(m, 12), 22.84, 0.005);     // eleventh flexible
@@ -53,7 +62,7 @@ TEST(ModalModel, FlexibleFrequenciesConvergeToEulerBernoulliAtFourthOrder) {
   std::vector<std::array<double, kModes>> err;
   for (int ne : {6, 12, 24, 48}) {
     const BeamParams p = reference(ne);
-    const ModalModel m = buildModalModel(Beam(p));
+    const ModalModel m = beamModel(p);
     std::array<double, kModes> e{};
     for (int n = 1; n <= kModes; ++n) {
       const double exact = analyticOmega(p, n);
@@ -72,7 +81,7 @@ TEST(ModalModel, FlexibleFrequenciesConvergeToEulerBernoulliAtFourthOrder) {
 
 TEST(ModalModel, RigidModesCarryTotalMassAndPitchInertia) {
   const BeamParams p = reference();
-  const ModalModel m = buildModalModel(Beam(p));
+  const ModalModel m = beamModel(p);
   const double mass = p.weight / p.gravity;
   const double inertia = mass * p.length * p.length / 12.0;  // uniform bar about its centre
   EXPECT_EQ(m.kind[0], ModeKind::Bounce);
@@ -87,12 +96,13 @@ TEST(ModalModel, RigidModesCarryTotalMassAndPitchInertia) {
 
 TEST(ModalModel, ModesAreMassOrthogonalAndRigidModesStressFree) {
   for (int ne : {12, 100}) {
-    const Beam beam(reference(ne));
-    const ModalModel m = buildModalModel(beam);
+    const StickModel beam(beamStick(reference(ne)));
+    const ModeShapes m = solveModes(beam);
+    const auto modes = [&] { return static_cast<int>(m.omega.size()); };
     const Eigen::MatrixXd g = m.phi.transpose() * beam.M() * m.phi;
     double worst = 0;
-    for (int i = 0; i < m.modes(); ++i) {
-      for (int j = 0; j < m.modes(); ++j) {
+    for (int i = 0; i < modes(); ++i) {
+      for (int j = 0; j < modes(); ++j) {
         const double expect = i == j ? m.gen_mass(i) : 0.0;
         worst = std::max(worst, std::abs(g(i, j) - expect) / std::sqrt(m.gen_mass(i) * m.gen_mass(j)));
       }
@@ -107,16 +117,17 @@ TEST(ModalModel, ModesAreMassOrthogonalAndRigidModesStressFree) {
 }
 
 TEST(ModalModel, SignRuleMakesNoseDisplacementPositive) {
-  const Beam beam(reference());
-  const ModalModel m = buildModalModel(beam);
-  for (int j = 2; j < m.modes(); ++j) EXPECT_GT(m.phi(beam.wDof(0), j), 0.0) << "mode " << j + 1;
+  const StickModel beam(beamStick(reference()));
+  const ModeShapes m = solveModes(beam);
+  for (int j = 2; j < m.phi.cols(); ++j) EXPECT_GT(m.phi(beam.dof(0, Dof::W), j), 0.0) << "mode " << j + 1;
 }
 
 TEST(ModalModel, TruncationKeepsTheFirstModes) {
-  const ModalModel m = buildModalModel(Beam(reference()));
+  const ModalModel m = beamModel(reference());
   const ModalModel t = m.truncated(8);
   ASSERT_EQ(t.modes(), 8);
-  EXPECT_EQ(t.phi.cols(), 8);
+  EXPECT_EQ(t.gear_rows.cols(), 8);
   EXPECT_EQ(t.omega(7), m.omega(7));
-  EXPECT_EQ((t.phi - m.phi.leftCols(8)).norm(), 0.0);
+  EXPECT_EQ((t.gear_rows - m.gear_rows.leftCols(8)).norm(), 0.0);
+  EXPECT_EQ(t.rigid, (std::vector<int>{0, 1}));
 }

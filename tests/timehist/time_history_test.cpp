@@ -41,7 +41,8 @@ double rk4OscillatorError(double w, double z, double dt, double t_end) {
 std::vector<double> strutForces(const run::Model& m, int p, double dt, double t_end, int every,
                                 timehist::IntegratorParams ip) {
   const structure::ModalModel modes = m.modes.truncated(p);
-  timehist::TimeHistory th(modes, m.cfg.gears, m.statics, m.runway, m.cfg.motion, dt, ip);
+  const statics::StaticEquilibrium st0 = statics::solveStatics(modes, m.cfg.gears, m.statics.runway_height);
+  timehist::TimeHistory th(modes, m.cfg.gears, st0, m.tracks, m.cfg.motion, dt, ip);
   const int w = 1000;
   stream::Chunk modal(w, 3 * p, dt), gear(w, 4 * th.gears(), dt);
   timehist::TimeHistoryState st = th.initialState();
@@ -116,13 +117,14 @@ TEST(TimeHistory, SteppingOverKinksLosesTheOrder) {
 
 TEST(TimeHistory, StaticStateIsAnEquilibriumOfTheTotalEquations) {
   const run::Model m = run::buildModel(taxidyn::testing::referenceConfig());
-  const auto& beam = m.modes.beam;
+  const structure::StickModel beam(m.cfg.stick);
+  const structure::ModeShapes shapes = structure::solveModes(beam);
   Eigen::VectorXd p = beam.gravityLoad();
   double weight = 0;
   for (size_t g = 0; g < m.cfg.gears.size(); ++g) {
     const auto& gp = m.cfg.gears[g];
     const auto& gs = m.statics.gears[g];
-    p(beam.wDof(gp.node)) += gear::strutForce(gp, gs.stroke, 0.0).total();
+    p(beam.dof(gp.node, structure::Dof::W)) += gear::strutForce(gp, gs.stroke, 0.0).total();
     weight += gs.load;
     // Unsprung mass: tire force = strut force + own weight.
     EXPECT_NEAR(gear::tireForce(gp, gs.tire_deflection, 0.0), gs.load + gp.unsprung_weight,
@@ -130,10 +132,11 @@ TEST(TimeHistory, StaticStateIsAnEquilibriumOfTheTotalEquations) {
   }
   EXPECT_NEAR(weight, 55296.0, 1e-9);
   // Every modal equation in totals: ω²M_j q_j = φ_jᵀ P.
-  for (int j = 0; j < m.modes.modes(); ++j) {
-    const double f = m.modes.phi.col(j).dot(p);
+  ASSERT_EQ(m.statics.q.size(), 8);  // in the time history's modes
+  for (int j = 0; j < m.statics.q.size(); ++j) {
+    const double f = shapes.phi.col(j).dot(p);
     const double lhs = m.modes.omega(j) * m.modes.omega(j) * m.modes.gen_mass(j) * m.statics.q(j);
-    EXPECT_NEAR(lhs, f, 1e-9 * 55296.0 * std::max(1.0, m.modes.phi.col(j).cwiseAbs().maxCoeff()))
+    EXPECT_NEAR(lhs, f, 1e-9 * 55296.0 * std::max(1.0, shapes.phi.col(j).cwiseAbs().maxCoeff()))
         << "mode " << j + 1;
   }
 }

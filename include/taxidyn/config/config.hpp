@@ -8,6 +8,8 @@
 #include "taxidyn/loads/channels.hpp"
 #include "taxidyn/runway/profile.hpp"
 #include "taxidyn/structure/beam.hpp"
+#include "taxidyn/structure/request.hpp"
+#include "taxidyn/structure/stick.hpp"
 #include "taxidyn/timehist/motion.hpp"
 
 namespace taxidyn::config {
@@ -39,15 +41,24 @@ struct AnalysisParams {
   double response_bound = 1e12;  // sanity bound on |every output value|; beyond it the run stops (exit 3)
 };
 
+// Kind of [structure]: the reference's uniform beam or a stick model.
+enum class StructureType { Beam, Stick };  // "beam", "stick"
+
 struct RunConfig {
   std::string file;                                  // path the config was read from
-  structure::BeamParams beam;                        // [structure] and top-level gravity
-  std::vector<gear::GearParams> gears;               // [gear.<name>], sorted fore to aft
+  StructureType structure_type = StructureType::Beam;
+  structure::BeamParams beam;                        // [structure] of type "beam" and top-level gravity
+  structure::StickParams stick;                      // the structure as a stick model (a beam's too)
+  std::vector<gear::GearParams> gears;               // [gear.<name>], sorted fore to aft (x, then y)
   std::vector<runway::NamedFeature> runway;          // [runway.<name>]
   timehist::MotionParams motion;                     // [motion]
   AnalysisParams analysis;                           // [analysis]
-  std::vector<loads::CutParams> cuts;                // [cut.<name>], sorted by node, fore before aft
+  std::vector<structure::CutParams> cuts;            // [cut.<name>]; a beam's sorted by node, fore before aft
+  std::vector<structure::PointParams> points;        // output nodes, then [point.<name>]
   loads::OutputParams output;                        // [output]
+
+  // What the run asks of the modal model: gear nodes, cuts, points.
+  structure::ModelRequest request() const;
 };
 
 // Reads and validates `path`, applying `overrides` ("dotted.key=VALUE", VALUE in

@@ -7,7 +7,9 @@ namespace taxidyn::gear {
 
 struct GearParams {
   std::string name;                   // channel prefix, e.g. "nose"
-  int node = 0;                       // beam node of attachment (0-based)
+  int node = 0;                       // structure node of attachment (0-based)
+  double x = 0;                       // attachment position, aft [length]
+  double y = 0;                       // and to the right: the wheel's lateral track [length]
   double unsprung_weight = 0;         // W_u [force]
   double tire_stiffness = 0;          // k_t [force/length]
   double tire_damping = 0;            // c_t [force·time/length]
@@ -56,5 +58,7 @@ struct GearStatic {
 };
 // Throws ConfigError (key "gear.<name>") if no static stroke exists.
 GearStatic staticState(const GearParams& g, double load);
+// dF/ds of the static strut force F_air(s) + F_stop(s) [force/length].
+double staticStiffness(const GearParams& g, double s);
 
 }  // namespace taxidyn::gear

@@ -14,9 +14,8 @@ namespace taxidyn::loads {
 
 class LoadRecovery {
  public:
-  // `gear_nodes`: beam node of each gear, in the order of the strut-force columns.
-  LoadRecovery(const structure::ModalModel& modes, const std::vector<int>& gear_nodes,
-               const std::vector<CutParams>& cuts, const OutputParams& out);
+  // The channels of a modal model, in its modes.
+  explicit LoadRecovery(const structure::ModalModel& modes);
 
   int channels() const { return static_cast<int>(names_.size()); }
   int modes() const { return p_; }
@@ -42,8 +41,6 @@ class LoadRecovery {
   const Eigen::VectorXd& constant() const { return c_; }
 
  private:
-  void addCut(const structure::ModalModel& m, const std::vector<int>& gear_nodes,
-              const CutParams& cut, Recovery rec);
   void joinMaps();  // amap_ from aq_ av_ aa_ af_ c_
   int p_;
   std::vector<std::string> names_, units_;
@@ -56,14 +53,5 @@ class LoadRecovery {
   std::vector<double> amap_;  // blocks × (3p + gears + 1) × kBlock
   Eigen::VectorXd c_;
 };
-
-// Exact element end forces f_e = k_e·u_e + m_e·(ü_e + g_e) for total nodal u and ü
-// (the reference the recovery methods are measured against).
-Eigen::Vector4d elementEndForces(const structure::Beam& beam, int element,
-                                 const Eigen::VectorXd& u, const Eigen::VectorXd& udd);
-// The cut's value from element end forces (the sign rules of spec §6).
-double cutValue(const CutParams& cut, const Eigen::Vector4d& fe);
-// The element a cut reports on.
-int cutElement(const CutParams& cut);
 
 }  // namespace taxidyn::loads

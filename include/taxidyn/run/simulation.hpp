@@ -13,7 +13,7 @@
 #include "taxidyn/stream/summary.hpp"
 #include "taxidyn/structure/modal_model.hpp"
 #include "taxidyn/synth/synth.hpp"
-#include "taxidyn/timehist/statics.hpp"
+#include "taxidyn/statics/statics.hpp"
 #include "taxidyn/timehist/time_history.hpp"
 
 namespace taxidyn::run {
@@ -21,9 +21,9 @@ namespace taxidyn::run {
 // The constant model of a run (ModalModel, gears, runway, motion).
 struct Model {
   config::RunConfig cfg;
-  structure::ModalModel modes;          // all modes of the beam
-  timehist::StaticEquilibrium statics;  // static state, all modes
-  runway::Profile runway;
+  structure::ModalModel modes;          // all modes, with the run's gear rows and channel maps
+  statics::StaticEquilibrium statics;   // static state in the time history's modes
+  std::vector<runway::Profile> tracks;  // the runway under each gear (its lateral track)
 };
 // Throws ConfigError (file = cfg.file) when the model cannot be built.
 Model buildModel(const config::RunConfig& cfg);
@@ -98,6 +98,9 @@ class Simulation {
   bool hybrid_;
   structure::ModalModel th_modes_;    // modes of the time history
   structure::ModalModel load_modes_;  // modes the loads are recovered from
+  Eigen::VectorXd q_load0_;           // static coordinates of the load modes
+  std::vector<int> flex_;             // load-mode index of each synthesized (flexible) mode
+  std::vector<int> flex_pos_;         // synthesis column of each load mode, −1 for rigid ones
   timehist::TimeHistory th_;
   loads::LoadRecovery loads_;        // all load modes: names, statics
   loads::LoadRecovery kept_loads_;   // the modes carried as modal outputs (all but the synthesis's fast ones)

@@ -47,6 +47,10 @@ using FeatureParams = std::variant<Am2MatParams, RampParams, CosineBumpParams, T
 struct NamedFeature {
   std::string name;  // config table name
   FeatureParams params;
+  // Lateral band of the tracks that see the feature (closed; ±inf: open) [length].
+  double y_min = -std::numeric_limits<double>::infinity();
+  double y_max = std::numeric_limits<double>::infinity();
+  bool seenAt(double y) const { return y_min <= y && y <= y_max; }
 };
 
 // Height and slope of the profile at a position.
@@ -72,6 +76,8 @@ class Profile {
  public:
   Profile() = default;
   explicit Profile(const std::vector<NamedFeature>& features);
+  // The profile of the track at lateral position y: the features whose band holds y.
+  Profile(const std::vector<NamedFeature>& features, double y);
 
   ProfileSample eval(double x) const { return evalOnPiece(x, x); }
   ProfileSample evalOnPiece(double x, double x_piece) const;

@@ -1,36 +1,70 @@
 #pragma once
-// Modal model of the free-free beam (spec §1): the only view of the structure that
-// the dynamic stages use.
+// The modal model: the only view of the structure that the dynamic stages have.
+// Data only: frequencies, damping, generalized masses, which modes are rigid, the
+// mode-shape rows at the gear attachments and, per output channel, a linear
+// recovery map y = A_q·q + A_v·q̇ + A_a·q̈ + A_f·F_s + c. Producers: the stick
+// builder (and the beam through it); nothing downstream knows how it was made.
 #include <Eigen/Dense>
 #include <string>
 #include <vector>
 
-#include "taxidyn/structure/beam.hpp"
+#include "taxidyn/structure/request.hpp"
+#include "taxidyn/structure/stick.hpp"
 
 namespace taxidyn::structure {
 
-enum class ModeKind { Bounce, Pitch, Flexible };
-
+enum class ModeKind { Bounce, Pitch, Roll, Flexible };
 const char* modeKindName(ModeKind k);
 
 struct ModalModel {
-  Beam beam;                    // the FE model the modes belong to
   std::vector<ModeKind> kind;   // per mode
+  std::vector<int> rigid;       // indices of the rigid-body modes (ω = 0, undamped)
   Eigen::VectorXd omega;        // circular frequency [rad/time]; 0 for rigid modes
   Eigen::VectorXd zeta;         // modal damping ratio [-]
-  Eigen::VectorXd gen_mass;     // φᵀMφ [mass] (total mass, pitch inertia, 1 for flexible)
-  Eigen::MatrixXd phi;          // mode shapes, dofs × modes
-  Eigen::VectorXd grav_force;   // φᵀ P_grav per mode [force]
+  Eigen::VectorXd gen_mass;     // φᵀMφ of the whole aircraft [mass] (total mass, inertias, 1 for flexible)
+  Eigen::VectorXd applied;      // φᵀ P_grav of the whole aircraft per mode [force]
+  double gravity = 0;           // [length/time²]
+  double weight = 0;            // sprung weight of the whole aircraft [force]
+
+  // Gears (inputs): w at each attachment (gears × modes) and how many physical
+  // gears each stands for (2 off the plane of a half-model): modal force φ·count·F.
+  Eigen::MatrixXd gear_rows;
+  std::vector<double> gear_count;
+
+  // Output channels (channels × modes, channels × gears, channels).
+  std::vector<std::string> channel_names, channel_units;
+  Eigen::MatrixXd map_q, map_v, map_a, map_f;
+  Eigen::VectorXd map_c;
 
   int modes() const { return static_cast<int>(omega.size()); }
-  // Row of w at a node: mode-shape values [length per modal unit].
-  Eigen::RowVectorXd wRow(int node) const { return phi.row(beam.wDof(node)); }
-  // The first p modes (the spec's "p modes").
+  int gears() const { return static_cast<int>(gear_rows.rows()); }
+  int channels() const { return static_cast<int>(channel_names.size()); }
+  bool isRigid(int j) const { return kind[j] != ModeKind::Flexible; }
+  // Indices of the flexible modes, ascending.
+  std::vector<int> flexible() const;
+  // Modal force per unit strut force of gear g: count·φ(g) [per mode].
+  Eigen::VectorXd participation(int g) const { return gear_count[g] * gear_rows.row(g).transpose(); }
+  // The first p modes (the spec's "p modes"): every row and map cut to them.
   ModalModel truncated(int p) const;
 };
 
-// Builds all 2N modes: constructed rigid modes, then flexible modes from the
-// generalized eigenproblem, unit generalized mass, sign rule, ascending frequency.
-ModalModel buildModalModel(const Beam& beam);
+// Mode shapes of the whole structure (dofs × modes): constructed rigid modes
+// (bounce, pitch, roll when the model has b and is not a half-model), then flexible
+// modes of the generalized eigenproblem at unit generalized mass, ascending
+// frequency, sign rule (w at the first node with |w| > 1e-9·max|w| positive).
+struct ModeShapes {
+  std::vector<ModeKind> kind;
+  Eigen::VectorXd omega, gen_mass;  // gen_mass of the whole aircraft (× symmetry factor)
+  Eigen::MatrixXd phi;
+};
+ModeShapes solveModes(const StickModel& s);
+
+// The modal model of a stick model for the rows and channels a run requests.
+ModalModel buildModalModel(const StickModel& s, const ModeShapes& shapes, const ModelRequest& req);
+
+// The exact load of a cut from the total nodal displacements u and accelerations ü
+// (all DOFs): the cut element's end forces f_e = k_e·u_e + m_e·(ü_e + g_e) taken with
+// the signs of the cut (the reference md and fs are measured against).
+double exactCutLoad(const StickModel& s, const CutParams& cut, const Eigen::VectorXd& u, const Eigen::VectorXd& udd);
 
 }  // namespace taxidyn::structure

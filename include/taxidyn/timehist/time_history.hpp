@@ -7,11 +7,11 @@
 
 #include "taxidyn/gear/gear.hpp"
 #include "taxidyn/runway/profile.hpp"
+#include "taxidyn/statics/statics.hpp"
 #include "taxidyn/stream/chunk.hpp"
 #include "taxidyn/structure/modal_model.hpp"
 #include "taxidyn/timehist/motion.hpp"
 #include "taxidyn/timehist/rk4.hpp"
-#include "taxidyn/timehist/statics.hpp"
 
 namespace taxidyn::timehist {
 
@@ -67,8 +67,9 @@ struct RowSelection {
 // Columns of the gear chunk: for each quantity block (F_s, F_t, s, ṡ) one column per gear.
 class TimeHistory {
  public:
+  // `tracks[g]`: the runway under gear g (alive as long as this object).
   TimeHistory(const structure::ModalModel& modes, const std::vector<gear::GearParams>& gears,
-              const StaticEquilibrium& statics, const runway::Profile& runway,
+              const statics::StaticEquilibrium& statics, const std::vector<runway::Profile>& tracks,
               const MotionParams& motion, double dt, IntegratorParams ip = {});
 
   int modes() const { return p_; }
@@ -119,14 +120,16 @@ class TimeHistory {
 
   int p_;
   std::vector<gear::GearParams> gears_;
-  const runway::Profile* runway_;
+  std::vector<const runway::Profile*> tracks_;  // per gear
   double speed_;
   double dt_;
   IntegratorParams ip_;
   std::vector<double> x0_;       // gear runway positions at t = 0 [length]
   std::vector<double> s0_, delta0_, fs0_, ft0_, mu_;  // static stroke, tire deflection, forces; unsprung mass
+  std::vector<double> r0_;       // static runway height under each wheel [length]
   Eigen::VectorXd q0_;           // static modal coordinates (p) [modal]
   Eigen::MatrixXd phig_;         // p × g: mode-shape w at the gear nodes
+  Eigen::MatrixXd partic_;       // p × g: modal force per unit strut force (count·φ)
   Eigen::VectorXd c_, k_, minv_; // 2ζω, ω², 1/M_j per mode
   // Work space (allocated once).
   Rk4Work work_;

@@ -1,0 +1,49 @@
+#pragma once
+// What a run asks of a modal model (airframe spec §2, §6): the gear attachments, the
+// cuts and the points whose channels it records. A producer of a ModalModel builds
+// the rows and recovery maps of exactly these.
+#include <string>
+#include <vector>
+
+namespace taxidyn::structure {
+
+enum class Recovery { ModeDisplacement, ForceSummation };  // "md", "fs"
+const char* recoveryName(Recovery r);
+
+enum class CutLoad { Shear, Moment, Torsion };  // V, M about the element's normal, T about its axis
+const char* cutLoadUnit(CutLoad l);             // "force" or "force*length"
+
+// The free body of a cut taken at end node n of element e: the side of e (e and
+// everything through its other end, without n) or the side of n (n and everything
+// connected to it except through e).
+enum class FreeBody { ElementSide, NodeSide };
+
+struct CutParams {
+  std::string name;   // channel prefix, e.g. "M4_aft"
+  int element = 0;    // 0-based element of the structure
+  int node = 0;       // 0-based end node of that element at which the cut is taken
+  FreeBody free_body = FreeBody::NodeSide;
+  CutLoad load = CutLoad::Moment;
+};
+
+// Point quantities: w, ẅ, ẅ/g (0 at rest; elastic motion included).
+enum class PointQuantity { Displacement, Acceleration, AccelerationG };
+const char* pointQuantityName(PointQuantity q);  // "w", "acc", "acc_g"
+
+// A point: a node plus a rigid arm, w_p = w + a·dx + b·dy.
+struct PointParams {
+  std::string name;  // channel prefix
+  int node = 0;      // 0-based node
+  double dx = 0;     // arm, aft [length]
+  double dy = 0;     // arm, right [length]
+  std::vector<PointQuantity> quantities;  // channels <name>.<quantity>, in this order
+};
+
+struct ModelRequest {
+  std::vector<int> gear_nodes;         // attachment node of each gear (inputs, in order)
+  std::vector<CutParams> cuts;         // each with every recovery below
+  std::vector<Recovery> recovery{Recovery::ModeDisplacement, Recovery::ForceSummation};
+  std::vector<PointParams> points;
+};
+
+}  // namespace taxidyn::structure
