@@ -105,6 +105,17 @@ TEST(LoadRecovery, ForceSummationEqualsExactElementForcesWithAllModes) {
   EXPECT_LT(r.jump_err, 1e-9 * kWeight);
 }
 
+TEST(LoadRecovery, ForceSummationEqualsExactElementForcesOnABranchedModel) {
+  // The stick demo: fuselage, two wings, engines on arms, three gears (one on each
+  // wing); every cut of every element (V, M, T; either free body), all 51 modes.
+  const config::RunConfig cfg = config::loadConfig(std::string(TAXIDYN_SOURCE_DIR) + "/configs/stick-demo.toml",
+                                                   {"motion.duration=2.5"});
+  const FsCheck r = forceSummationAgainstExact(cfg, 2.5);
+  std::printf("branched model, fs vs exact f_e, all modes: max error %.3e of max |load| %.3e\n", r.worst, r.scale);
+  EXPECT_GT(r.scale, 1e5);
+  EXPECT_LT(r.worst, 1e-9 * r.scale);
+}
+
 TEST(LoadRecovery, ForceSummationStaticsEqualHandStaticsForAnyModeCount) {
   for (int p : {4, 8, 14, 26}) {
     const run::Model m = run::buildModel(taxidyn::testing::referenceConfig({"analysis.method=time-history", "analysis.th_modes=" + std::to_string(p)}));
