@@ -7,6 +7,7 @@
 #include "taxidyn/loads/load_recovery.hpp"
 
 using namespace taxidyn;
+using taxidyn::testing::staticChannel;
 
 namespace {
 
@@ -31,14 +32,6 @@ std::vector<structure::CutParams> allCuts(const structure::StickParams& st) {
     }
   }
   return cuts;
-}
-
-double staticChannel(const run::Simulation& sim, const std::string& name) {
-  for (size_t c = 0; c < sim.channelNames().size(); ++c) {
-    if (sim.channelNames()[c] == name) return sim.staticValues()[c];
-  }
-  ADD_FAILURE() << "no channel " << name;
-  return NAN;
 }
 
 }  // namespace

@@ -92,14 +92,6 @@ config::RunConfig beamOnGears(const std::vector<double>& xs, const std::vector<s
   return config::parseConfig(text.substr(0, a) + gears + text.substr(b), "gears.toml", sets);
 }
 
-double channelStatic(const run::Simulation& sim, const std::string& name) {
-  for (size_t c = 0; c < sim.channelNames().size(); ++c) {
-    if (sim.channelNames()[c] == name) return sim.staticValues()[c];
-  }
-  ADD_FAILURE() << "no channel " << name;
-  return NAN;
-}
-
 }  // namespace
 
 TEST(Airframe, TheReferenceBeamAsAStickModelGivesTheBeamsOutput) {
@@ -330,8 +322,8 @@ TEST(Airframe, StickDemoRigidModesAndStaticsMatchItsMassesAndGears) {
   EXPECT_NEAR(m.statics.gears[1].load, m.statics.gears[2].load, 1e-9 * w);  // left = right
   const run::Simulation sim(m);
   // The outboard wing hangs on its root: V = its weight (3 elements, 1080, and the engine).
-  EXPECT_NEAR(channelStatic(sim, "wing_root_V.fs"), 3080.0, 1e-9 * 3080.0);
-  EXPECT_NEAR(channelStatic(sim, "wing_root_M.fs"), -206400.0, 1e-9 * 206400.0);
-  EXPECT_NEAR(channelStatic(sim, "wing_root_T.fs"), -80000.0, 1e-9 * 80000.0);  // engine 40 in forward
-  EXPECT_EQ(channelStatic(sim, "pilot.acc_g"), 0.0);
+  EXPECT_NEAR(taxidyn::testing::staticChannel(sim, "wing_root_V.fs"), 3080.0, 1e-9 * 3080.0);
+  EXPECT_NEAR(taxidyn::testing::staticChannel(sim, "wing_root_M.fs"), -206400.0, 1e-9 * 206400.0);
+  EXPECT_NEAR(taxidyn::testing::staticChannel(sim, "wing_root_T.fs"), -80000.0, 1e-9 * 80000.0);  // engine 40 in forward
+  EXPECT_EQ(taxidyn::testing::staticChannel(sim, "pilot.acc_g"), 0.0);
 }

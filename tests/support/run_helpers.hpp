@@ -1,5 +1,8 @@
 #pragma once
 // Shared test helpers: the reference config and an in-memory sink.
+#include <gtest/gtest.h>
+
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -46,6 +49,15 @@ class MemorySink : public stream::Sink {
  private:
   std::vector<std::string> names_;
 };
+
+// A channel's static value by name (a test failure and NaN if there is none).
+inline double staticChannel(const run::Simulation& sim, const std::string& name) {
+  for (size_t c = 0; c < sim.channelNames().size(); ++c) {
+    if (sim.channelNames()[c] == name) return sim.staticValues()[c];
+  }
+  ADD_FAILURE() << "no channel " << name;
+  return NAN;
+}
 
 // Runs a config to the end and keeps the output rows.
 inline MemorySink runToMemory(const config::RunConfig& cfg) {
