@@ -327,3 +327,19 @@ TEST(Airframe, StickDemoRigidModesAndStaticsMatchItsMassesAndGears) {
   EXPECT_NEAR(taxidyn::testing::staticChannel(sim, "wing_root_T.fs"), -80000.0, 1e-9 * 80000.0);  // engine 40 in forward
   EXPECT_EQ(taxidyn::testing::staticChannel(sim, "pilot.acc_g"), 0.0);
 }
+
+TEST(Airframe, TheSynthesisBackendsAndTheWindowDoNotChangeAStickModelsOutput) {
+  // Roll and pitch rigid modes among the load modes, three gears, torsion channels.
+  const std::string demo = sourceFile("configs/stick-demo.toml");
+  const std::vector<std::string> base{"motion.duration=3.0"};
+  auto with = [&](std::vector<std::string> more) {
+    more.insert(more.begin(), base.begin(), base.end());
+    return runConfig(config::loadConfig(demo, more));
+  };
+  const MemorySink rec = with({"analysis.synth=\"recurrence\""});
+  const double fft = maxRelDiff(rec, with({"analysis.synth=\"fft\""}));
+  const double window = maxRelDiff(rec, with({"analysis.synth=\"fft\"", "analysis.window=4096"}));
+  std::printf("stick demo: fft against recurrence %.3e, fft window 4096 against recurrence %.3e of range\n", fft, window);
+  EXPECT_LT(fft, 1e-12);
+  EXPECT_LT(window, 1e-12);
+}
