@@ -179,13 +179,14 @@ int cmdRun(const Options& o) {
                         "expected --summary on the run that wrote the checkpoint too");
     }
     st = cp.state;
-    if (kept) summary.restore(cp.stats, cp.samples);
+    if (kept) summary.restore(cp.stats, cp.samples, cp.events);
     sim.resumeCounters(cp.sinks.front().rows);
     for (size_t i = 0; i < sinks.size(); ++i) sinks[i]->resume(sim.channelNames(), cp.sinks[i]);
     spdlog::info("resuming {} at t = {}", o.resume, shortest(static_cast<double>(st.th.step) * cfg.analysis.dt));
   } else {
     st = sim.initialState();
     for (stream::Sink* s : sinks) s->begin(sim.channelNames());
+    sim.reportStaticEvents(kept);  // a resumed run has them in its checkpoint's counts
   }
   std::signal(SIGINT, onStopSignal);
   std::signal(SIGTERM, onStopSignal);
@@ -278,7 +279,7 @@ int cmdStatic(const Options& o) {
   for (size_t c = 0; c < sim.channelNames().size(); ++c)
     row(sim.channelNames()[c], sim.staticValues()[c], sim_all.staticValues()[c]);
   std::fwrite(out.data(), 1, out.size(), stdout);
-  for (const std::string& w : model.statics.warnings) spdlog::warn("{}", w);
+  sim.reportStaticEvents(nullptr);
   return kExitOk;
 }
 
@@ -286,6 +287,7 @@ int cmdCheck(const Options& o) {
   const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
   const run::Model model = run::buildModel(cfg);
   run::Simulation sim(model);
+  sim.reportStaticEvents(nullptr);
   spdlog::info("{}: valid; {} gears, {} channels, {} steps", cfg.file, cfg.gears.size(),
                sim.channelNames().size(), sim.totalSteps());
   return kExitOk;

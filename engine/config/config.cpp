@@ -12,6 +12,8 @@
 #include <map>
 #include <sstream>
 #include <tuple>
+#include <unordered_map>
+#include <unordered_set>
 
 #include "csv_rows.hpp"
 #include "overrides.hpp"
@@ -77,19 +79,28 @@ int nodeAtX(TableReader& r, const structure::BeamParams& beam) {
   r.fail("x", r.seen("x", x), expected);
 }
 
+// Node names → indices, built once per model (references are looked up by name).
+class NodeIndex {
+ public:
+  explicit NodeIndex(const structure::StickParams& s) {
+    for (size_t i = 0; i < s.nodes.size(); ++i) index_.emplace(s.nodes[i].name, static_cast<int>(i));
+  }
+  int find(const std::string& name) const {
+    const auto it = index_.find(name);
+    return it == index_.end() ? -1 : it->second;
+  }
+
+ private:
+  std::unordered_map<std::string, int> index_;
+};
+
 // What references to nodes and elements resolve against.
 struct Structure {
   StructureType type;
   const structure::BeamParams& beam;
   const structure::StickParams& stick;
+  NodeIndex index{stick};
 };
-
-int stickNodeNamed(const structure::StickParams& s, const std::string& name) {
-  for (size_t i = 0; i < s.nodes.size(); ++i) {
-    if (s.nodes[i].name == name) return static_cast<int>(i);
-  }
-  return -1;
-}
 
 // The nodes nearest (x, y), for a hint.
 std::string nearestNodeText(const structure::StickParams& s, double x, double y) {
@@ -104,7 +115,8 @@ std::string nearestNodeText(const structure::StickParams& s, double x, double y)
 
 // A node of a stick model by `key` (its name, or its 1-based number) or by x and y
 // (which must fall on a node within 1e-9 of the model's size).
-NodeRef readStickNode(TableReader& r, const structure::StickParams& s, const std::string& key = "node") {
+NodeRef readStickNode(TableReader& r, const structure::StickParams& s, const NodeIndex& index,
+                      const std::string& key = "node") {
   const int n = static_cast<int>(s.nodes.size());
   const bool by_node = r.has(key);
   const bool by_x = key == "node" && (r.has("x") || r.has("y"));
@@ -121,7 +133,7 @@ NodeRef readStickNode(TableReader& r, const structure::StickParams& s, const std
   if (!by_node) r.missing(key, "a node name (or its number 1.." + std::to_string(n) + ", or x and y)");
   if (r.isText(key)) {
     const std::string name = r.text(key);
-    const int i = stickNodeNamed(s, name);
+    const int i = index.find(name);
     if (i < 0) r.fail(key, "\"" + printable(name) + "\"", "the name of a node in structure.nodes");
     return {i, key};
   }
@@ -129,7 +141,7 @@ NodeRef readStickNode(TableReader& r, const structure::StickParams& s, const std
 }
 
 NodeRef readNode(TableReader& r, const Structure& st) {
-  if (st.type == StructureType::Stick) return readStickNode(r, st.stick);
+  if (st.type == StructureType::Stick) return readStickNode(r, st.stick, st.index);
   const structure::BeamParams& beam = st.beam;
   const int nodes = beam.elements + 1;
   const bool by_node = r.has("node");
@@ -165,12 +177,11 @@ structure::BeamParams readBeam(TableReader& r, double gravity) {
 }
 
 // An entry's name: an identifier, unique among its kind.
-std::string readName(TableReader& r, std::vector<std::string>& taken, const char* kind) {
+std::string readName(TableReader& r, std::unordered_set<std::string>& taken, const char* kind) {
   const std::string name = r.text("name");
   if (!isIdentifier(name)) r.fail("name", "\"" + printable(name) + "\"", kNameRule);
-  if (std::find(taken.begin(), taken.end(), name) != taken.end())
+  if (!taken.insert(name).second)
     r.fail("name", "\"" + name + "\" again", std::string("a name no other ") + kind + " has");
-  taken.push_back(name);
   return name;
 }
 
@@ -222,7 +233,7 @@ structure::StickParams readStick(TableReader& r, double gravity, const fs::path&
   structure::StickParams s;
   s.gravity = gravity;
   s.symmetric = r.boolean("symmetric", false);
-  std::vector<std::string> names;
+  std::unordered_set<std::string> names;
   for (TableReader& row : stickRows(r, "nodes", dir, {"name"}, true)) {
     structure::StickNode nd;
     nd.name = readName(row, names, "node");
@@ -234,6 +245,7 @@ structure::StickParams readStick(TableReader& r, double gravity, const fs::path&
     s.nodes.push_back(nd);
   }
   if (s.nodes.size() < 2) r.fail("nodes", std::to_string(s.nodes.size()) + " nodes", "at least 2 nodes");
+  const NodeIndex index(s);
   // Named sections that elements may share (piecewise-constant spans).
   std::map<std::string, Section> sections;
   TableReader group = r.optionalTable("sections", "a table of sections, [structure.sections.<name>]");
@@ -243,8 +255,8 @@ structure::StickParams readStick(TableReader& r, double gravity, const fs::path&
   for (TableReader& row : stickRows(r, "elements", dir, {"name", "from", "to", "section"}, true)) {
     structure::StickElement el;
     el.name = readName(row, names, "element");
-    el.a = readStickNode(row, s, "from").node;
-    el.b = readStickNode(row, s, "to").node;
+    el.a = readStickNode(row, s, index, "from").node;
+    el.b = readStickNode(row, s, index, "to").node;
     if (el.a == el.b) row.fail("to", "\"" + s.nodes[el.b].name + "\" (also from)", "a node other than from");
     Section base;
     if (row.has("section")) {
@@ -266,7 +278,7 @@ structure::StickParams readStick(TableReader& r, double gravity, const fs::path&
   for (TableReader& row : stickRows(r, "masses", dir, {"name", "node"}, false)) {
     structure::LumpedMass m;
     m.name = readName(row, names, "mass");
-    m.node = readStickNode(row, s, "node").node;
+    m.node = readStickNode(row, s, index, "node").node;
     m.mass = row.real("weight", {Sign::Positive, "force"}) / gravity;
     m.dx = row.real("dx", kPosition, 0.0);
     m.dy = row.real("dy", kPosition, 0.0);
@@ -484,6 +496,15 @@ AnalysisParams readAnalysis(TableReader& root, int dofs, const timehist::MotionP
              "a relative tolerance 1e-14 <= tolerance < 1e-2 (tighter is below double precision)");
   }
   a.response_bound = r.real("response_bound", {Sign::Positive, "output units"}, a.response_bound);
+  // Events that end the run instead of only being reported; in EventKind order, as the enum lists.
+  using timehist::EventKind;
+  const EventKind stops[] = {EventKind::StrutBottoming, EventKind::TopOut, EventKind::TireLiftoff,
+                             EventKind::TireTouchdown, EventKind::OffProfile};
+  std::vector<std::string_view> stop_names;
+  for (EventKind k : stops) stop_names.push_back(timehist::eventKindName(k));
+  std::vector<std::size_t> picked = r.choices("stop_on", stop_names, {});
+  std::sort(picked.begin(), picked.end());
+  for (std::size_t i : picked) a.stop_on.push_back(stops[i]);
   r.finish();
   return a;
 }
@@ -517,7 +538,7 @@ std::vector<structure::CutParams> readCuts(TableReader& root, const Structure& s
                      e = r.integer("element", 1, static_cast<int>(s.elements.size()), "an element number") - 1;
                    }
                    const structure::StickElement& el = s.elements[e];
-                   const NodeRef at = readStickNode(r, s, "node");
+                   const NodeRef at = readStickNode(r, s, st.index, "node");
                    if (at.node != el.a && at.node != el.b)
                      r.fail("node", "\"" + s.nodes[at.node].name + "\"",
                             "an end of element " + el.name + ": " + s.nodes[el.a].name + " or " + s.nodes[el.b].name);

@@ -34,6 +34,10 @@ class Writer {
     for (Eigen::Index j = 0; j < m.cols(); ++j)
       for (Eigen::Index i = 0; i < m.rows(); ++i) put(m(i, j));
   }
+  void text(const std::string& s) {
+    put<std::int64_t>(static_cast<std::int64_t>(s.size()));
+    buf_ += s;
+  }
   const std::string& bytes() const { return buf_; }
 
  private:
@@ -58,6 +62,13 @@ class Reader {
     for (Eigen::Index j = 0; j < c; ++j)
       for (Eigen::Index i = 0; i < r; ++i) m(i, j) = get<double>();
     return m;
+  }
+  std::string text() {
+    const auto n = get<std::int64_t>();
+    if (n < 0 || static_cast<std::uint64_t>(n) > b_.size() - at_) damaged();
+    std::string s = b_.substr(at_, static_cast<size_t>(n));
+    at_ += static_cast<size_t>(n);
+    return s;
   }
   bool atEnd() const { return at_ == b_.size(); }
   [[noreturn]] void damaged() const {
@@ -110,6 +121,12 @@ void writeCheckpoint(const std::string& path, const Checkpoint& cp) {
     w.put(c.t_max);
   }
   w.put<std::int64_t>(cp.samples);
+  w.put<std::int64_t>(static_cast<std::int64_t>(cp.events.size()));
+  for (const stream::EventCount& e : cp.events) {
+    w.text(e.gear);
+    w.text(e.kind);
+    w.put<std::int64_t>(e.count);
+  }
   w.put<std::int64_t>(static_cast<std::int64_t>(cp.sinks.size()));
   for (const stream::SinkPosition& p : cp.sinks) {
     w.put<std::int64_t>(p.rows);
@@ -192,6 +209,14 @@ Checkpoint readCheckpoint(const std::string& path, std::uint64_t expected_hash) 
     c.t_max = r.get<double>();
   }
   cp.samples = r.get<std::int64_t>();
+  const auto events = r.get<std::int64_t>();
+  if (events < 0 || static_cast<std::uint64_t>(events) > payload.size()) r.damaged();
+  cp.events.resize(static_cast<size_t>(events));
+  for (stream::EventCount& e : cp.events) {
+    e.gear = r.text();
+    e.kind = r.text();
+    e.count = r.get<std::int64_t>();
+  }
   cp.sinks.resize(static_cast<size_t>(r.get<std::int64_t>()));
   for (stream::SinkPosition& p : cp.sinks) {
     p.rows = r.get<std::int64_t>();

@@ -13,6 +13,7 @@ void checkpointNow(const SimulationState& st, const std::vector<stream::Sink*>& 
   if (summary) {
     cp.stats = summary->channels();
     cp.samples = summary->samples();
+    cp.events = summary->events();
   }
   // Everything before the boundary must be on disk before the checkpoint says so.
   for (stream::Sink* s : sinks) cp.sinks.push_back(s->flushedPosition());

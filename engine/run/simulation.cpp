@@ -1,7 +1,11 @@
 #include "taxidyn/run/simulation.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <chrono>
 #include <cmath>
+#include <iterator>
+#include <limits>
 
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
@@ -102,9 +106,9 @@ synth::SynthParams synthParams(const structure::ModalModel& modes, const std::ve
   p.backend = backend;
   if (backend == synth::Backend::Fft) {
     // The load channels as outputs: fast modes go straight into transfer functions.
-    p.out_q = loads.mapQ()(Eigen::placeholders::all, flex);
-    p.out_v = loads.mapV()(Eigen::placeholders::all, flex);
-    p.out_a = loads.mapA()(Eigen::placeholders::all, flex);
+    p.out_q = loads.mapQ()(Eigen::all, flex);
+    p.out_v = loads.mapV()(Eigen::all, flex);
+    p.out_a = loads.mapA()(Eigen::all, flex);
   }
   return p;
 }
@@ -134,6 +138,7 @@ Simulation::Simulation(const Model& model)
   units_.insert(units_.end(), loads_.units().begin(), loads_.units().end());
 
   n_samples_ = static_cast<long>(std::floor(cfg.motion.duration / cfg.analysis.dt + 1e-9)) + 1;
+  for (timehist::EventKind k : cfg.analysis.stop_on) stop_on_[static_cast<int>(k)] = true;
   const int ng = static_cast<int>(cfg.gears.size());
   if (hybrid_) backend_ = chooseBackend(cfg.analysis.synth, load_modes_, ng, loads_.channels(), cfg.analysis);
   a_ = cfg.analysis;
@@ -287,6 +292,72 @@ void decimate(const stream::Chunk& in, int k, stream::Chunk& out) {
 
 }  // namespace
 
+namespace {
+
+// What happened, with its value: "strut bottoming (stroke 10.02 > 10)". Into a stack
+// buffer, so that reporting an event does not allocate.
+void describeEvent(spdlog::memory_buf_t& buf, const timehist::Event& e, const gear::GearParams& gp,
+                   const runway::Profile& track) {
+  auto out = std::back_inserter(buf);
+  switch (e.kind) {
+    case timehist::EventKind::StrutBottoming:
+      fmt::format_to(out, "strut bottoming (stroke {:.7g} > {:.7g})", e.value, gp.stroke_max);
+      break;
+    case timehist::EventKind::TopOut:
+      fmt::format_to(out, "top-out (stroke {:.7g} < 0)", e.value);
+      break;
+    case timehist::EventKind::TireLiftoff:
+      fmt::format_to(out, "tire liftoff (tire force 0, deflection {:.6g})", e.value);
+      break;
+    case timehist::EventKind::TireTouchdown:
+      fmt::format_to(out, "tire touchdown (tire force {:.6g})", e.value);
+      break;
+    case timehist::EventKind::OffProfile:
+      fmt::format_to(out, "off profile (past the last point of runway.{} at {:.6g})",
+                     track.tableEnds()[static_cast<size_t>(e.feature)].name, e.value);
+      break;
+    case timehist::EventKind::StaticStroke:
+      fmt::format_to(out, "static stroke {:.6g} above 90 % of the stroke {:.6g}", e.value, gp.stroke_max);
+      break;
+  }
+}
+
+std::string_view text(const spdlog::memory_buf_t& buf) { return {buf.data(), buf.size()}; }
+
+}  // namespace
+
+void Simulation::reportStaticEvents(stream::Summary* summary) const {
+  const statics::StaticEquilibrium& st = m_.statics;
+  for (int g : st.warning_gears) {
+    const gear::GearParams& gp = m_.cfg.gears[g];
+    const timehist::Event e{0.0, g, timehist::EventKind::StaticStroke, st.gears[g].stroke, -1};
+    spdlog::memory_buf_t what;
+    describeEvent(what, e, gp, m_.tracks[g]);
+    spdlog::warn("event: t = 0: gear {}: {}", gp.name, text(what));
+    if (summary) summary->countEvent(gp.name, timehist::eventKindName(e.kind));
+  }
+}
+
+void Simulation::reportEvents(stream::Summary* summary, double until) {
+  // The adaptive scheme's last step may end after the run's last sample.
+  until = std::min(until, static_cast<double>(n_samples_ - 1) * m_.cfg.analysis.dt);
+  for (const timehist::Event& e : th_.events()) {
+    if (e.time > until) break;  // in time order
+    const gear::GearParams& gp = m_.cfg.gears[e.gear];
+    spdlog::memory_buf_t what;
+    describeEvent(what, e, gp, m_.tracks[e.gear]);
+    spdlog::warn("event: t = {:.7g}: gear {}: {}", e.time, gp.name, text(what));
+    const std::string_view kind = timehist::eventKindName(e.kind);
+    if (summary) summary->countEvent(gp.name, kind);
+    if (stop_on_[static_cast<int>(e.kind)]) {
+      th_.clearEvents();
+      throw NumericalError(e.time, gp.name,
+                           std::string(text(what)) + "; analysis.stop_on lists \"" + std::string(kind) + "\"");
+    }
+  }
+  th_.clearEvents();
+}
+
 void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& sinks,
                          stream::Summary* summary) {
   const int k = hybrid_ ? a_.fd_stride : 1;
@@ -297,7 +368,13 @@ void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& 
   timehist::RowSelection sel{every * k, hybrid_ ? k : every * k};
   const int rows = static_cast<int>(std::min<long>(modal_.capacity(), n_samples_ - st.th.step));
   // The stream: time history → (synthesis) → loads → summary and sinks.
-  th_.process(st.th, rows, modal_, gear_, sel);
+  try {
+    th_.process(st.th, rows, modal_, gear_, sel);
+  } catch (const NumericalError& e) {
+    reportEvents(summary, e.time());  // what led up to the fault
+    throw;
+  }
+  reportEvents(summary, std::numeric_limits<double>::infinity());
   if (hybrid_) {
     // The synthesis step may be a multiple of the time history's: its samples of the forces.
     const stream::Chunk* mc = &modal_;
@@ -346,6 +423,7 @@ RunStats Simulation::run(const std::vector<stream::Sink*>& sinks, stream::Summar
   for (stream::Sink* s : sinks) s->begin(names_);
   SimulationState st = initialState();
   output_rows_ = 0;
+  reportStaticEvents(summary);
   DriveOptions opt;
   opt.progress = progress;
   drive(*this, st, sinks, summary, opt);

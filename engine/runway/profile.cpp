@@ -27,15 +27,20 @@ struct FeatureFactory {
 
 }  // namespace
 
+void Profile::add(const NamedFeature& f) {
+  features_.push_back(std::visit(FeatureFactory{f.name}, f.params));
+  // The feature's constructor has validated the table: it has points.
+  if (const auto* t = std::get_if<TabulatedParams>(&f.params)) table_ends_.push_back({f.name, t->x.back() + t->offset});
+}
+
 Profile::Profile(const std::vector<NamedFeature>& features) {
   features_.reserve(features.size());
-  for (const NamedFeature& f : features)
-    features_.push_back(std::visit(FeatureFactory{f.name}, f.params));
+  for (const NamedFeature& f : features) add(f);
 }
 
 Profile::Profile(const std::vector<NamedFeature>& features, double y) {
   for (const NamedFeature& f : features) {
-    if (f.seenAt(y)) features_.push_back(std::visit(FeatureFactory{f.name}, f.params));
+    if (f.seenAt(y)) add(f);
   }
 }
 

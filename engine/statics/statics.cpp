@@ -36,8 +36,8 @@ void checkRestrained(const structure::ModalModel& m, const std::vector<gear::Gea
   if (lu.rank() >= nr) return;
   bool roll = false;
   for (int r : m.rigid) roll = roll || m.kind[r] == structure::ModeKind::Roll;
-  std::string what = std::to_string(ng) + " gear" + (ng == 1 ? "" : "s") +
-                     " that leave a rigid-body mode unrestrained (all on one line); expected gears ";
+  std::string what = ng == 1 ? std::string("one gear, which leaves pitch unrestrained; expected gears ")
+                              : std::to_string(ng) + " gears on one line, which leave a rigid-body mode unrestrained; expected gears ";
   what += roll ? "off one line (for a structure symmetric about y = 0 with every gear on y = 0, use "
                  "structure.symmetric = true: a half-model has no roll)"
                : "at two or more stations along x";
@@ -149,9 +149,11 @@ StaticEquilibrium solveStatics(const structure::ModalModel& m, const std::vector
                         "static stroke " + shortest(st[g].stroke) + " is past the stop (stroke = " + shortest(gp.stroke_max) +
                             "): no static solution; expected a strut that carries its static load " + shortest(x(g)) +
                             " within its stroke");
-    if (st[g].stroke > 0.9 * gp.stroke_max)
+    if (st[g].stroke > 0.9 * gp.stroke_max) {
       out.warnings.push_back("gear " + gp.name + ": static stroke " + shortest(st[g].stroke) + " is above 90 % of the stroke " +
                              shortest(gp.stroke_max));
+      out.warning_gears.push_back(g);
+    }
     out.gears.push_back(st[g]);
   }
   std::vector<double> loads(ng);

@@ -29,6 +29,16 @@ void Summary::update(const Chunk& chunk) {
   }
 }
 
+void Summary::countEvent(std::string_view gear, std::string_view kind) {
+  for (EventCount& e : events_) {
+    if (e.gear == gear && e.kind == kind) {
+      ++e.count;
+      return;
+    }
+  }
+  events_.push_back({std::string(gear), std::string(kind), 1});
+}
+
 namespace {
 void jsonString(std::string& out, const std::string& s) {
   out += '"';
@@ -44,7 +54,14 @@ void jsonNumber(std::string& out, double v) { appendShortest(out, v); }
 std::string Summary::json(const std::string& facts) const {
   std::string out = "{\n";
   if (!facts.empty()) out += facts + ",\n";
-  out += "  \"samples\": " + std::to_string(samples_) + ",\n  \"channels\": {\n";
+  out += "  \"samples\": " + std::to_string(samples_) + ",\n  \"events\": {";
+  for (size_t k = 0; k < events_.size(); ++k) {
+    out += k == 0 ? "\n    " : ",\n    ";
+    jsonString(out, events_[k].gear + "." + events_[k].kind);
+    out += ": " + std::to_string(events_[k].count);
+  }
+  out += events_.empty() ? "},\n" : "\n  },\n";
+  out += "  \"channels\": {\n";
   for (size_t c = 0; c < ch_.size(); ++c) {
     const ChannelStats& s = ch_[c];
     out += "    ";

@@ -41,6 +41,65 @@ double TimeHistory::nextBreakTime(double t) const {
   return tb;
 }
 
+void TimeHistory::denseCoefficients(const Eigen::VectorXd& x0, const Eigen::VectorXd& x1,
+                                    const Eigen::MatrixXd& k, double h) {
+  for (int j = 0; j < static_cast<int>(x0.size()); ++j) {
+    const double r2 = x1(j) - x0(j);
+    const double r3 = h * k(j, 0) - r2;
+    cont_(j, 0) = x0(j);
+    cont_(j, 1) = r2;
+    cont_(j, 2) = r3;
+    cont_(j, 3) = r2 - h * k(j, 6) - r3;
+    cont_(j, 4) = h * (d1 * k(j, 0) + d3 * k(j, 2) + d4 * k(j, 3) + d5 * k(j, 4) +
+                       d6 * k(j, 5) + d7 * k(j, 6));
+  }
+}
+
+void TimeHistory::denseState(double th, Eigen::VectorXd& x) const {
+  for (int j = 0; j < static_cast<int>(x.size()); ++j) {
+    const double* r = &cont_(j, 0);
+    x(j) = r[0] + th * (r[1] + (1.0 - th) * (r[2] + th * (r[3] + (1.0 - th) * r[4])));
+  }
+}
+
+void TimeHistory::refineEvents(size_t first, double t, double h) {
+  // Each crossing's quantity on the dense output, bracketed by regula falsi (Illinois):
+  // the linear guess across a long step can be off by a good part of dt.
+  for (size_t i = first; i < events_.size(); ++i) {
+    Event& e = events_[i];
+    if (e.kind == EventKind::OffProfile) continue;  // exact already
+    const gear::GearParams& gp = gears_[e.gear];
+    auto level = [&](const Watch& w) {
+      switch (e.kind) {
+        case EventKind::StrutBottoming: return w.stroke - gp.stroke_max;
+        case EventKind::TopOut: return w.stroke;
+        default: return w.contact;
+      }
+    };
+    double ta = 0.0, qa = level(watch_a_[e.gear]), tb = 1.0, qb = level(watch_b_[e.gear]);
+    int side = 0;  // which end stayed last time (Illinois halves its value)
+    for (int it = 0; it < 40 && (tb - ta) * h > 1e-9 * dt_; ++it) {
+      // The secant's zero, kept off the ends so that the bracket always shrinks.
+      const double w = tb - ta;
+      const double th = ta + w * std::clamp(qa / (qa - qb), 0.01, 0.99);
+      denseState(th, xs_);
+      watch(t + th * h, xs_, watch_c_.data());
+      const double q = level(watch_c_[e.gear]);
+      // The crossing lies where the quantity leaves the side it had at the start.
+      if ((q > 0.0) == (qa > 0.0)) {
+        ta = th, qa = q;
+        if (side == -1) qb *= 0.5;
+        side = -1;
+      } else {
+        tb = th, qb = q;
+        if (side == 1) qa *= 0.5;
+        side = 1;
+      }
+    }
+    e.time = t + tb * h;  // the first point found past the crossing
+  }
+}
+
 void TimeHistory::dopriStep(TimeHistoryState& st) {
   const double t = st.t0 + st.h;
   st.x0 = st.x;  // the new step starts where the last ended
@@ -104,6 +163,18 @@ void TimeHistory::dopriStep(TimeHistoryState& st) {
     // Step-size control (safety 0.9, growth limited to [0.2, 5]).
     const double fac = e > 0.0 ? std::clamp(0.9 * std::pow(e, -0.2), 0.2, 5.0) : 5.0;
     if (e <= 1.0) {
+      // Events of the accepted step, from its start and end states, then on its dense output.
+      if (!watch_carried_) watch(t, x0, watch_a_.data());
+      watch(t + h, xe_, watch_b_.data());
+      const size_t first = events_.size();
+      detectEvents(t, t + h);
+      if (events_.size() > first) {
+        denseCoefficients(x0, xe_, k, h);  // processDopri recomputes its own after a step
+        refineEvents(first, t, h);
+        sortEvents(first);
+      }
+      std::swap(watch_a_, watch_b_);  // this step's end is the next one's start
+      watch_carried_ = true;
       st.t0 = t;
       st.h = h;
       st.x = xe_;
@@ -127,7 +198,6 @@ void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& mo
   // all the samples in it; stale at the start of every window (the state may have been
   // restored from a checkpoint).
   bool stale = true;
-  const int n = static_cast<int>(xs_.size());
   int nb = 0;  // samples in the strut-force batch
   auto flush = [&] {
     if (nb == 0) return;
@@ -159,25 +229,10 @@ void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& mo
       if (!full && st.step % sel.strut != 0) continue;  // nothing asked of this sample
       const double h = st.h;
       if (stale) {
-        const Eigen::MatrixXd& k = st.k;
-        for (int j = 0; j < n; ++j) {
-          const double r2 = st.x(j) - st.x0(j);
-          const double r3 = h * k(j, 0) - r2;
-          cont_(j, 0) = st.x0(j);
-          cont_(j, 1) = r2;
-          cont_(j, 2) = r3;
-          cont_(j, 3) = r2 - h * k(j, 6) - r3;
-          cont_(j, 4) = h * (d1 * k(j, 0) + d3 * k(j, 2) + d4 * k(j, 3) + d5 * k(j, 4) +
-                             d6 * k(j, 5) + d7 * k(j, 6));
-        }
+        denseCoefficients(st.x0, st.x, st.k, h);
         stale = false;
       }
-      // Dense output at θ = (t_n − t0)/h.
-      const double th = (tn - st.t0) / h;
-      for (int j = 0; j < n; ++j) {
-        const double* r = &cont_(j, 0);
-        xs_(j) = r[0] + th * (r[1] + (1.0 - th) * (r[2] + th * (r[3] + (1.0 - th) * r[4])));
-      }
+      denseState((tn - st.t0) / h, xs_);
       // The strut forces of the sample into the batch. A full sample (the derivative and
       // every gear quantity recorded) keeps its state and the step's runway pieces for
       // the rest of the right-hand side, done with the batch.

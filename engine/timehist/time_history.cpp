@@ -57,6 +57,15 @@ TimeHistory::TimeHistory(const structure::ModalModel& modes,
   bat_x_.setZero(n, kBatchSamples);
   bat_piece_.assign(static_cast<size_t>(kBatchSamples) * ng, 0.0);
   for (std::vector<double>* v : {&bat_s_, &bat_sd_, &bat_f_}) v->assign((kBatchSamples + 1) * ng, 0.0);
+  watch_a_.resize(ng);
+  watch_b_.resize(ng);
+  watch_c_.resize(ng);
+  for (int g = 0; g < ng; ++g) {
+    const std::vector<runway::TableEnd>& ends = tracks[g].tableEnds();
+    for (size_t e = 0; e < ends.size(); ++e) track_ends_.push_back({g, static_cast<int>(e), ends[e].x});
+  }
+  // Events are rare: a window's worth fits without growing (it grows if ever needed).
+  events_.reserve(256);
 }
 
 TimeHistoryState TimeHistory::initialState() const {
@@ -75,6 +84,7 @@ void TimeHistory::process(TimeHistoryState& st, int rows, stream::Chunk& modal,
                           stream::Chunk& gear, RowSelection sel) {
   modal.first_step = gear.first_step = st.step;
   modal.rows = gear.rows = rows;
+  watch_carried_ = false;  // the state may have been restored since the last call
   if (ip_.scheme == Scheme::Dopri5) {
     processDopri(st, rows, modal, gear, sel);
   } else {
@@ -136,18 +146,18 @@ void TimeHistory::checkStrutForces(int k) const {
 }
 
 void TimeHistory::rhs(double t, const Eigen::VectorXd& x, const double* x_piece,
-                      Eigen::VectorXd& xdot, GearEval* eval) {
+                      Eigen::VectorXd& xdot, GearEval* eval, Watch* watched) {
   // The right-hand side's slot of the batch, after the samples' (which may be pending).
   constexpr int k = kBatchSamples;
   bat_t_[k] = t;
   for (int g = 0; g < gears(); ++g) kinematics(g, t, x, bat_s_[k * gears() + g], bat_sd_[k * gears() + g]);
   strutForces(k, 1);
   checkStrutForces(k);
-  rhsWithStrutForces(k, x, x_piece, xdot, eval);
+  rhsWithStrutForces(k, x, x_piece, xdot, eval, watched);
 }
 
 void TimeHistory::rhsWithStrutForces(int k, const Eigen::VectorXd& x, const double* x_piece,
-                                     Eigen::VectorXd& xdot, GearEval* eval) {
+                                     Eigen::VectorXd& xdot, GearEval* eval, Watch* watched) {
   ++rhs_count_;
   const int ng = gears();
   const int iu = 2 * p_, iv = 2 * p_ + ng;
@@ -172,6 +182,10 @@ void TimeHistory::rhsWithStrutForces(int k, const Eigen::VectorXd& x, const doub
     xdot(iu + g) = zud;
     xdot(iv + g) = ((ft - ft0_[g]) - dfs_[g]) / mu_[g];
     if (eval) eval[g] = {fs, ft, s, sd};
+    if (watched) {
+      const double kd = gp.tire_stiffness * delta;  // as watch() has it
+      watched[g] = {s, std::min(kd, kd + gp.tire_damping * deltad), delta, ft};
+    }
   }
   // Modal equations in increments about the static state.
   for (int j = 0; j < p_; ++j) {
@@ -180,6 +194,59 @@ void TimeHistory::rhsWithStrutForces(int k, const Eigen::VectorXd& x, const doub
     xdot(j) = x(p_ + j);
     xdot(p_ + j) = minv_(j) * f - c_(j) * x(p_ + j) - k_(j) * x(j);
   }
+}
+
+void TimeHistory::watch(double t, const Eigen::VectorXd& x, Watch* out) const {
+  const int ng = gears();
+  const int iu = 2 * p_, iv = 2 * p_ + ng;
+  for (int g = 0; g < ng; ++g) {
+    const gear::GearParams& gp = gears_[g];
+    double za = 0.0;
+    for (int j = 0; j < p_; ++j) za += phig_(j, g) * x(j);
+    const double zu = x(iu + g), zud = x(iv + g);
+    const double xg = gearPosition(g, t);
+    const runway::ProfileSample r = tracks_[g]->eval(xg);
+    const double delta = delta0_[g] + (r.height - r0_[g]) - zu;
+    const double deltad = r.slope * speed_ - zud;
+    const double kd = gp.tire_stiffness * delta;
+    out[g] = {s0_[g] + zu - za, std::min(kd, kd + gp.tire_damping * deltad), delta,
+              gear::tireForce(gp, delta, deltad)};
+  }
+}
+
+void TimeHistory::detectEvents(double ta, double tb) {
+  const size_t first = events_.size();
+  // Crossing time of a level by linear interpolation of the quantity within the step.
+  auto when = [&](double qa, double qb, double level) {
+    const double th = std::clamp((qa - level) / (qa - qb), 0.0, 1.0);
+    return ta + th * (tb - ta);
+  };
+  for (int g = 0; g < gears(); ++g) {
+    const Watch& a = watch_a_[g];
+    const Watch& b = watch_b_[g];
+    const double smax = gears_[g].stroke_max;
+    if (a.stroke <= smax && b.stroke > smax)
+      events_.push_back({when(a.stroke, b.stroke, smax), g, EventKind::StrutBottoming, b.stroke, -1});
+    if (a.stroke >= 0.0 && b.stroke < 0.0)
+      events_.push_back({when(a.stroke, b.stroke, 0.0), g, EventKind::TopOut, b.stroke, -1});
+    const bool on_a = a.contact > 0.0, on_b = b.contact > 0.0;
+    if (on_a && !on_b) events_.push_back({when(a.contact, b.contact, 0.0), g, EventKind::TireLiftoff, b.delta, -1});
+    if (!on_a && on_b) events_.push_back({when(a.contact, b.contact, 0.0), g, EventKind::TireTouchdown, b.tire, -1});
+  }
+  // The runway position is linear in time: the crossing of a table's end is exact.
+  for (const TrackEnd& e : track_ends_) {
+    if (gearPosition(e.gear, ta) < e.x && e.x <= gearPosition(e.gear, tb))
+      events_.push_back({(e.x - x0_[e.gear]) / speed_, e.gear, EventKind::OffProfile, e.x, e.feature});
+  }
+  if (events_.size() > first + 1) sortEvents(first);
+}
+
+void TimeHistory::sortEvents(size_t first) {
+  // Steps follow each other in time; within one, the events by time (then gear, kind).
+  std::sort(events_.begin() + static_cast<std::ptrdiff_t>(first), events_.end(), [](const Event& a, const Event& b) {
+    if (a.time != b.time) return a.time < b.time;
+    return a.gear != b.gear ? a.gear < b.gear : a.kind < b.kind;
+  });
 }
 
 void TimeHistory::processRk4(TimeHistoryState& st, int rows, stream::Chunk& modal,
@@ -209,9 +276,12 @@ void TimeHistory::processRk4(TimeHistoryState& st, int rows, stream::Chunk& moda
       if (t1 - t0 <= eps && k > 0) continue;  // coincident breakpoints
       for (int g = 0; g < ng; ++g) piece_[g] = gearPosition(g, 0.5 * (t0 + t1));
       if (k == 0) {
-        // The sample at t_n: state and derivative (right-hand pieces at a kink).
-        rhs(a, st.x, piece_.data(), work_.k1, eval_.data());
+        // The sample at t_n: state and derivative (right-hand pieces at a kink), and what
+        // the events watch there: the end of the step before, the start of this one.
+        rhs(a, st.x, piece_.data(), work_.k1, eval_.data(), watch_b_.data());
         record(i, st.x, modal, gear);
+        if (i > 0) detectEvents(static_cast<double>(st.step - 1) * dt_, a);
+        std::swap(watch_a_, watch_b_);
       }
       auto f = [&](double t, const Eigen::VectorXd& x, Eigen::VectorXd& xdot) {
         rhs(t, x, piece_.data(), xdot, nullptr);
@@ -224,6 +294,12 @@ void TimeHistory::processRk4(TimeHistoryState& st, int rows, stream::Chunk& moda
                            "the state became non-finite; expected a bounded response "
                            "(step too large for the model?)");
     }
+  }
+  if (rows > 0) {
+    // The window's last step ends after its last sample: its end from the state.
+    const double b = static_cast<double>(st.step) * dt_;
+    watch(b, st.x, watch_b_.data());
+    detectEvents(static_cast<double>(st.step - 1) * dt_, b);
   }
 }
 

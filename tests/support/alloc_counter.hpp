@@ -13,17 +13,12 @@
 // executable (today tests/run/hybrid_test.cpp in test_run and tests/stream/sink_test.cpp
 // in test_stream). A second includer in the same executable fails to link with a
 // multiple definition of operator new.
-#include <atomic>
+// Other files of the same executable read the counters through alloc_counts.hpp.
 #include <cstddef>
 #include <cstdlib>
 #include <new>
 
-namespace taxidyn::testing {
-
-inline std::atomic<bool> g_count{false};  // armed: count the calls of operator new
-inline std::atomic<long> g_news{0};       // calls of operator new counted while armed
-
-}  // namespace taxidyn::testing
+#include "support/alloc_counts.hpp"
 
 void* operator new(std::size_t n) {
   if (taxidyn::testing::g_count.load(std::memory_order_relaxed))

@@ -10,6 +10,7 @@
 #include "taxidyn/structure/beam.hpp"
 #include "taxidyn/structure/request.hpp"
 #include "taxidyn/structure/stick.hpp"
+#include "taxidyn/timehist/events.hpp"
 #include "taxidyn/timehist/motion.hpp"
 
 namespace taxidyn::config {
@@ -39,6 +40,7 @@ struct AnalysisParams {
   Integrator integrator = Integrator::Dopri5;  // scheme of the time history
   double tolerance = 0;     // dopri5: relative local error per step [-]; 0: by method (run::Simulation)
   double response_bound = 1e12;  // sanity bound on |every output value|; beyond it the run stops (exit 3)
+  std::vector<timehist::EventKind> stop_on;  // events that end the run (exit 3), in EventKind order; default none
 };
 
 // Kind of [structure]: the reference's uniform beam or a stick model.

@@ -12,13 +12,15 @@
 
 namespace taxidyn::run {
 
-inline constexpr std::uint32_t kCheckpointVersion = 1;
+// 2: the summary's event counts.
+inline constexpr std::uint32_t kCheckpointVersion = 2;
 
 struct Checkpoint {
   std::uint64_t config_hash = 0;             // of the config text and its overrides
   SimulationState state;                     // every stage's state
   std::vector<stream::ChannelStats> stats;   // the summary so far
   long samples = 0;                          // samples the summary has seen
+  std::vector<stream::EventCount> events;    // the summary's event counts so far
   std::vector<stream::SinkPosition> sinks;   // how far each sink had written
 };
 

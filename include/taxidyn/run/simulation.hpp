@@ -74,7 +74,12 @@ class Simulation {
   // A resumed run: the rows its outputs already held.
   void resumeCounters(long output_rows) { output_rows_ = output_rows; }
   bool finished(const SimulationState& st) const { return st.th.step >= n_samples_; }
+  // Logs the statics' warnings (a static stroke above 90 % of the stroke) as events at
+  // t = 0 and counts them in `summary` if there is one: once per run, not on a resume.
+  void reportStaticEvents(stream::Summary* summary) const;
   // One window through every stage: the summary gets every sample, sinks the output rows.
+  // The time history's events are logged (and counted in the summary) first; one that
+  // analysis.stop_on lists throws NumericalError at its time, before the window is written.
   void advance(SimulationState& st, const std::vector<stream::Sink*>& sinks,
                stream::Summary* summary);
   // Runs to the end from the start: begin, every window, finish.
@@ -88,6 +93,9 @@ class Simulation {
                     const stream::Chunk& gear, stream::Chunk& out, int every = 1) const;
   // Throws NumericalError naming time and channel if a value is beyond the sanity bound.
   void checkBounds(const stream::Chunk& out, int every) const;
+  // Logs and counts the time history's events up to time `until`, then empties its
+  // buffer; throws NumericalError at the first one analysis.stop_on lists.
+  void reportEvents(stream::Summary* summary, double until);
   // Hybrid: synthesize the load modes from the time history's strut forces (the load
   // modes on the rows every `every`).
   void synthesize(SimulationState& st, const stream::Chunk& modal, const stream::Chunk& gear,
@@ -112,6 +120,7 @@ class Simulation {
   std::vector<double> static_;
   std::vector<double> fs0_;  // static strut force per gear [force]
   long n_samples_;
+  bool stop_on_[timehist::kEventKinds] = {};  // by EventKind: ends the run
   long output_rows_ = 0;
   stream::Chunk modal_, gear_;                // time history, every dt
   stream::Chunk modal_c_, gear_c_;            // the same on the synthesis grid (fd_dt > dt)

@@ -71,6 +71,12 @@ class Feature {
   virtual double nextBreak(double x) const = 0;
 };
 
+// The last point of a tabulated feature: beyond it the wheel runs on held data.
+struct TableEnd {
+  std::string name;  // config table name (runway.<name>)
+  double x;          // runway position of the last point, offset applied [length]
+};
+
 // The runway: the sum of its features (flat, r = 0, where no feature is defined).
 class Profile {
  public:
@@ -84,9 +90,14 @@ class Profile {
   double height(double x) const { return eval(x).height; }
   double slope(double x) const { return eval(x).slope; }
   double nextBreak(double x) const;
+  // The ends of its tabulated features, in config order.
+  const std::vector<TableEnd>& tableEnds() const { return table_ends_; }
 
  private:
+  void add(const NamedFeature& f);
+
   std::vector<std::shared_ptr<const Feature>> features_;
+  std::vector<TableEnd> table_ends_;
 };
 
 // Reads a tabulated profile from CSV: two numeric columns (distance, elevation),

@@ -15,6 +15,7 @@ struct StaticEquilibrium {
   Eigen::VectorXd q;                    // modal coordinates, flexible total, rigid 0 (the reference) [modal]
   std::vector<double> runway_height;    // r_g(0) under each wheel [length]
   std::vector<std::string> warnings;    // e.g. a static stroke above 90 % of the stroke
+  std::vector<int> warning_gears;       // the gear of each warning (index into gears)
 };
 
 // Newton on the gear loads and the rigid coordinates, with the flexible coordinates

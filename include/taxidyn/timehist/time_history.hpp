@@ -10,6 +10,7 @@
 #include "taxidyn/statics/statics.hpp"
 #include "taxidyn/stream/chunk.hpp"
 #include "taxidyn/structure/modal_model.hpp"
+#include "taxidyn/timehist/events.hpp"
 #include "taxidyn/timehist/motion.hpp"
 #include "taxidyn/timehist/rk4.hpp"
 
@@ -91,6 +92,12 @@ class TimeHistory {
   long acceptedSteps() const { return accepted_; }
   long rejectedSteps() const { return rejected_; }
 
+  // Events of the accepted steps since the last clearEvents(), in step order (a step
+  // of the adaptive scheme may end after the last sample of the window). The buffer is
+  // reserved once and kept by clearEvents(), so draining it each window does not allocate.
+  const std::vector<Event>& events() const { return events_; }
+  void clearEvents() { events_.clear(); }
+
  private:
   // Stroke s and stroke rate sd of gear g in state x at time t; throws NumericalError
   // if the stroke exhausts the air volume.
@@ -100,13 +107,21 @@ class TimeHistory {
   void strutForces(int k0, int nk);
   // Throws NumericalError if a strut force of batch sample k is not finite.
   void checkStrutForces(int k) const;
+  // What the events watch on one gear at one instant.
+  struct Watch {
+    double stroke;   // s [length]
+    double contact;  // min(k_t·δ, k_t·δ + c_t·δ̇): F_t > 0 exactly when this is > 0 [force]
+    double delta;    // tire deflection δ [length]
+    double tire;     // F_t [force]
+  };
   // The right-hand side at batch sample k (time, strokes, rates and strut forces in the
   // batch; state x): what rhs() does after the strut forces, with the same arithmetic.
+  // `watched`, if given, gets the events' quantities of the same evaluation.
   void rhsWithStrutForces(int k, const Eigen::VectorXd& x, const double* x_piece,
-                          Eigen::VectorXd& xdot, GearEval* eval);
+                          Eigen::VectorXd& xdot, GearEval* eval, Watch* watched = nullptr);
   // ẋ at (t, x); the profile piece of gear g is the one containing x_piece[g].
   void rhs(double t, const Eigen::VectorXd& x, const double* x_piece, Eigen::VectorXd& xdot,
-           GearEval* eval);
+           GearEval* eval, Watch* watched = nullptr);
 
   void processRk4(TimeHistoryState& st, int rows, stream::Chunk& modal, stream::Chunk& gear);
   void processDopri(TimeHistoryState& st, int rows, stream::Chunk& modal, stream::Chunk& gear,
@@ -117,6 +132,23 @@ class TimeHistory {
   double nextBreakTime(double t) const;
   // Writes row i of the chunks from the state x at t (derivative in work_.k1).
   void record(int i, const Eigen::VectorXd& x, stream::Chunk& modal, stream::Chunk& gear) const;
+
+  // The watched quantities of every gear in state x at t, on the runway piece that starts
+  // there at a breakpoint (as the right-hand side at a sample has it): a function of
+  // (t, x) only, so that consecutive steps agree on their shared end.
+  void watch(double t, const Eigen::VectorXd& x, Watch* out) const;
+  // Appends the events of the step [ta, tb] from watch_a_ (at ta) and watch_b_ (at tb),
+  // each located by linear interpolation of its quantity.
+  void detectEvents(double ta, double tb);
+  // Sorts the events from index `first` on by time (a step's, which follow the earlier ones).
+  void sortEvents(size_t first);
+  // Dopri5: the times of events[first…] of the step [t, t + h] found on its dense output
+  // (cont_ set by denseCoefficients), to 1e-9·dt.
+  void refineEvents(size_t first, double t, double h);
+  // Dopri5 dense output: the coefficients of the step from x0 to x1 (stages k, length h)
+  // into cont_, and the state at θ ∈ [0, 1] from them.
+  void denseCoefficients(const Eigen::VectorXd& x0, const Eigen::VectorXd& x1, const Eigen::MatrixXd& k, double h);
+  void denseState(double th, Eigen::VectorXd& x) const;
 
   int p_;
   std::vector<gear::GearParams> gears_;
@@ -137,6 +169,17 @@ class TimeHistory {
   stream::RowMatrix cont_;         // Dopri5 dense output coefficients of the current step, n × 5
   std::vector<double> dfs_, piece_, breaks_;
   std::vector<GearEval> eval_;
+  // Events: the watched quantities at a step's start and end, the tabulated profiles'
+  // ends on each gear's track, and the buffer the run drains after each window.
+  struct TrackEnd {
+    int gear;
+    int feature;  // index into the track's Profile::tableEnds()
+    double x;     // runway position of the table's last point [length]
+  };
+  std::vector<Watch> watch_a_, watch_b_, watch_c_;  // step start, end, and a refinement point
+  bool watch_carried_ = false;  // Dopri5: watch_a_ holds the last step's end (within one process() call)
+  std::vector<TrackEnd> track_ends_;
+  std::vector<Event> events_;
   // The strut-force batch: the samples of a step that need only the forces are gathered
   // and evaluated together (gear::strutForceTotals); slot kBatchSamples is the
   // right-hand side's, whose gears are evaluated together too.
