@@ -13,7 +13,8 @@ set(_fuzz_san -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-
 
 # The engine code under test, instrumented for coverage and sanitized. These are the
 # project's own stage libraries: in a fuzz build directory they get these flags too.
-foreach(_lib taxidyn_common taxidyn_structure taxidyn_gear taxidyn_runway taxidyn_loads taxidyn_config)
+foreach(_lib taxidyn_common taxidyn_structure taxidyn_gear taxidyn_runway taxidyn_loads taxidyn_config
+             taxidyn_statics taxidyn_run)
   get_target_property(_type ${_lib} TYPE)
   if(NOT _type STREQUAL "INTERFACE_LIBRARY")
     target_compile_options(${_lib} PRIVATE -fsanitize=fuzzer-no-link ${_fuzz_san})
@@ -34,7 +35,8 @@ function(taxidyn_fuzzer name)
 endfunction()
 
 taxidyn_fuzzer(fuzz_config $<TARGET_OBJECTS:fuzz_tomlpp>)
-target_link_libraries(fuzz_config PRIVATE taxidyn_config)
+# taxidyn_run for run::buildModel: the oracle builds the model of a config it accepts.
+target_link_libraries(fuzz_config PRIVATE taxidyn_config taxidyn_run)
 target_include_directories(fuzz_config PRIVATE ${PROJECT_SOURCE_DIR}/engine/config)  # toml_guard.hpp
 # Relative profile paths in fuzzed configs resolve to the profile seeds.
 target_compile_definitions(fuzz_config PRIVATE FUZZ_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/corpus/profile")

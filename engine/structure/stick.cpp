@@ -225,6 +225,24 @@ void StickModel::check() const {
                                      " carries no mass; expected mass on every DOF (give the elements there a polar "
                                      "inertia, or the node a lumped rotary inertia)");
   }
+  // ... in every direction: the end of an oblique element without polar inertia has mass
+  // on a and b but none on its twist, a combination of the two (the eigensolver's
+  // Cholesky of M then fails and the modes turn NaN).
+  {
+    const Eigen::VectorXd sm = M_.diagonal().cwiseSqrt().cwiseInverse();
+    const Eigen::MatrixXd ms = sm.asDiagonal() * M_ * sm.asDiagonal();
+    const Eigen::LDLT<Eigen::MatrixXd> mldlt(ms);
+    if (mldlt.info() != Eigen::Success || !(mldlt.vectorD().minCoeff() > 1e-11)) {
+      Eigen::Index at = 0;
+      if (ms.allFinite()) {
+        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(ms);
+        if (es.info() == Eigen::Success) es.eigenvectors().col(0).cwiseAbs().maxCoeff(&at);
+      }
+      throw ConfigError("", key, "a motion at DOF " + dofText(static_cast<int>(at)) +
+                                     " that carries no mass (the mass matrix is singular); expected mass on every DOF "
+                                     "(give the elements there a polar inertia, or the node a lumped rotary inertia)");
+    }
+  }
   // Stiffness singular only in the rigid-body modes: K plus a stiffness on the rigid
   // fields (w = 1; w = x, a = 1; w = y, b = 1) must be positive definite.
   const int n = nodes();
@@ -254,7 +272,14 @@ void StickModel::check() const {
   Eigen::VectorXi perm = ldlt.transpositionsP() * Eigen::VectorXi::LinSpaced(ndof_, 0, ndof_ - 1);
   for (int i = 0; i < ndof_; ++i) {
     if (!(d(i) > 1e-11)) {
-      throw ConfigError("", key, "the stiffness is singular at DOF " + dofText(perm(i)) +
+      // The pivot's DOF need not move in the mechanism (a wing twisting freely shows up
+      // at a fuselage w): name the DOF that moves most in the null vector instead.
+      Eigen::Index at = perm(i);
+      if (a.allFinite()) {
+        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(a);
+        if (es.info() == Eigen::Success) es.eigenvectors().col(0).cwiseAbs().maxCoeff(&at);
+      }
+      throw ConfigError("", key, "the stiffness is singular at DOF " + dofText(static_cast<int>(at)) +
                                      " beyond the rigid-body modes; expected a structure held together (a "
                                      "mechanism: an element without gj there?)");
     }

@@ -125,22 +125,25 @@ TEST(Corpus, ManifestHasAtLeastFortyCasesAndListsEveryConfigAndProfile) {
   for (const std::string& name : entries(kCorpus / "configs")) {
     EXPECT_TRUE(listed.count("configs/" + name)) << "configs/" << name << " has no row in expected.tsv";
   }
-  // Every profile is used by some case or by the valid table config.
-  std::string all_configs = slurp(kCorpus / "valid" / "table.toml");
+  // Every profile and structure table is used by some case or by a valid config.
+  std::string all_configs = slurp(kCorpus / "valid" / "table.toml") + slurp(kCorpus / "valid" / "stick-tables.toml");
   for (const std::string& name : entries(kCorpus / "configs")) {
     if (fs::is_regular_file(kCorpus / "configs" / name)) all_configs += slurp(kCorpus / "configs" / name);
   }
-  for (const std::string& name : entries(kCorpus / "profiles")) {
-    EXPECT_NE(all_configs.find("../profiles/" + name), std::string::npos)
-        << "profiles/" << name << " is unused";
+  for (const char* dir : {"profiles", "tables"}) {
+    for (const std::string& name : entries(kCorpus / dir)) {
+      EXPECT_NE(all_configs.find("../" + std::string(dir) + "/" + name), std::string::npos)
+          << dir << "/" << name << " is unused";
+    }
   }
 }
 
 TEST(Corpus, TheBaseConfigsAreValid) {
-  // Each case is an edit of valid/base.toml: it must fail for that edit alone.
+  // Each case is an edit of valid/base.toml (the stick cases of valid/stick.toml, their
+  // CSV tables of valid/stick-tables.toml's): it must fail for that edit alone.
   const fs::path scratch = fs::path(::testing::TempDir()) / "taxidyn_corpus_valid";
   fs::create_directories(scratch);
-  for (const char* name : {"base.toml", "table.toml"}) {
+  for (const char* name : {"base.toml", "table.toml", "stick.toml", "stick-tables.toml"}) {
     const Result r = runTaxidyn(scratch, "check -q '" + (kCorpus / "valid" / name).string() + "'");
     EXPECT_EQ(r.status, 0) << name << ": " << r.err;
     EXPECT_EQ(r.err, "") << name;
