@@ -45,6 +45,22 @@ void localMatrices(const StickElement& el, double L, Mat6& k, Mat6& m) {
   m.bottomRightCorner<2, 2>() << 2 * mt, mt, mt, 2 * mt;
 }
 
+// −1 if the symmetric matrix `a` is positive definite (scaled to unit diagonal, every
+// LDLT pivot above 1e-11); else the DOF that moves most in its null direction (the
+// pivot's own DOF need not move in it: a wing twisting freely shows at a fuselage w).
+int singularDof(const Eigen::MatrixXd& a) {
+  const Eigen::VectorXd s = a.diagonal().cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd as = s.asDiagonal() * a * s.asDiagonal();
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(as);
+  if (ldlt.info() == Eigen::Success && ldlt.vectorD().minCoeff() > 1e-11) return -1;
+  Eigen::Index at = 0;
+  if (as.allFinite()) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(as);
+    if (es.info() == Eigen::Success) es.eigenvectors().col(0).cwiseAbs().maxCoeff(&at);
+  }
+  return static_cast<int>(at);
+}
+
 }  // namespace
 
 bool hasBDofs(const StickParams& p) {
@@ -228,21 +244,10 @@ void StickModel::check() const {
   // ... in every direction: the end of an oblique element without polar inertia has mass
   // on a and b but none on its twist, a combination of the two (the eigensolver's
   // Cholesky of M then fails and the modes turn NaN).
-  {
-    const Eigen::VectorXd sm = M_.diagonal().cwiseSqrt().cwiseInverse();
-    const Eigen::MatrixXd ms = sm.asDiagonal() * M_ * sm.asDiagonal();
-    const Eigen::LDLT<Eigen::MatrixXd> mldlt(ms);
-    if (mldlt.info() != Eigen::Success || !(mldlt.vectorD().minCoeff() > 1e-11)) {
-      Eigen::Index at = 0;
-      if (ms.allFinite()) {
-        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(ms);
-        if (es.info() == Eigen::Success) es.eigenvectors().col(0).cwiseAbs().maxCoeff(&at);
-      }
-      throw ConfigError("", key, "a motion at DOF " + dofText(static_cast<int>(at)) +
-                                     " that carries no mass (the mass matrix is singular); expected mass on every DOF "
-                                     "(give the elements there a polar inertia, or the node a lumped rotary inertia)");
-    }
-  }
+  if (const int i = singularDof(M_); i >= 0)
+    throw ConfigError("", key, "a motion at DOF " + dofText(i) +
+                                   " that carries no mass (the mass matrix is singular); expected mass on every DOF "
+                                   "(give the elements there a polar inertia, or the node a lumped rotary inertia)");
   // Stiffness singular only in the rigid-body modes: K plus a stiffness on the rigid
   // fields (w = 1; w = x, a = 1; w = y, b = 1) must be positive definite.
   const int n = nodes();
@@ -256,34 +261,17 @@ void StickModel::check() const {
       if (bdof_[i] >= 0) r(bdof_[i], 2) = 1.0;
     }
   }
-  const Eigen::MatrixXd mr = M_ * r;
-  const double scale = K_.diagonal().maxCoeff() / M_.diagonal().maxCoeff();
-  Eigen::MatrixXd a = K_ + scale * mr * (r.transpose() * mr).inverse() * mr.transpose();
   for (int i = 0; i < ndof_; ++i) {
     if (!(K_(i, i) > 0.0))
       throw ConfigError("", key, "DOF " + dofText(i) +
                                      " has no stiffness; expected every DOF held by an element (torsion needs gj)");
   }
-  // Symmetric scaling so the pivots compare with 1.
-  const Eigen::VectorXd s = a.diagonal().cwiseSqrt().cwiseInverse();
-  a = s.asDiagonal() * a * s.asDiagonal();
-  Eigen::LDLT<Eigen::MatrixXd> ldlt(a);
-  const Eigen::VectorXd d = ldlt.vectorD();
-  Eigen::VectorXi perm = ldlt.transpositionsP() * Eigen::VectorXi::LinSpaced(ndof_, 0, ndof_ - 1);
-  for (int i = 0; i < ndof_; ++i) {
-    if (!(d(i) > 1e-11)) {
-      // The pivot's DOF need not move in the mechanism (a wing twisting freely shows up
-      // at a fuselage w): name the DOF that moves most in the null vector instead.
-      Eigen::Index at = perm(i);
-      if (a.allFinite()) {
-        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(a);
-        if (es.info() == Eigen::Success) es.eigenvectors().col(0).cwiseAbs().maxCoeff(&at);
-      }
-      throw ConfigError("", key, "the stiffness is singular at DOF " + dofText(static_cast<int>(at)) +
-                                     " beyond the rigid-body modes; expected a structure held together (a "
-                                     "mechanism: an element without gj there?)");
-    }
-  }
+  const Eigen::MatrixXd mr = M_ * r;
+  const double scale = K_.diagonal().maxCoeff() / M_.diagonal().maxCoeff();
+  if (const int i = singularDof(K_ + scale * mr * (r.transpose() * mr).inverse() * mr.transpose()); i >= 0)
+    throw ConfigError("", key, "the stiffness is singular at DOF " + dofText(i) +
+                                   " beyond the rigid-body modes; expected a structure held together (a "
+                                   "mechanism: an element without gj there?)");
 }
 
 int StickModel::dof(int node, Dof d) const {
