@@ -116,7 +116,11 @@ TEST(StickConfig, AFiveThousandNodeCsvModelParsesWellUnderASecond) {
   EXPECT_EQ(c.stick.elements.size(), 4999u);
   EXPECT_EQ(c.stick.masses.size(), 500u);
   EXPECT_EQ(c.gears[1].node, 4000);
+#if defined(__SANITIZE_ADDRESS__)
+  EXPECT_LT(seconds, 10.0);  // instrumented: about ten times slower
+#else
   EXPECT_LT(seconds, 0.5);
+#endif
 }
 
 TEST(StickConfig, ABadCsvRowNamesTheFileAndLine) {
