@@ -25,12 +25,11 @@ Model buildModel(const config::RunConfig& cfg) {
                         "got " + std::to_string(cfg.analysis.th_modes) + "; expected at least the model's " +
                             std::to_string(nr) + " rigid-body modes");
     // Each gear on its own track; the statics on the heights under the wheels at t = 0.
-    double fore = cfg.gears.front().x;
-    for (const auto& g : cfg.gears) fore = std::min(fore, g.x);
+    const std::vector<double> x0 = timehist::gearStartPositions(cfg.gears, cfg.motion);
     std::vector<double> heights;
-    for (const auto& g : cfg.gears) {
-      m.tracks.emplace_back(cfg.runway, g.y);
-      heights.push_back(m.tracks.back().height(cfg.motion.start - (g.x - fore)));
+    for (size_t g = 0; g < cfg.gears.size(); ++g) {
+      m.tracks.emplace_back(cfg.runway, cfg.gears[g].y);
+      heights.push_back(m.tracks.back().height(x0[g]));
     }
     m.statics = statics::solveStatics(m.modes.truncated(cfg.analysis.th_modes), cfg.gears, heights);
   } catch (const ConfigError& e) {

@@ -19,15 +19,12 @@ TimeHistory::TimeHistory(const structure::ModalModel& modes,
       dt_(dt),
       ip_(ip) {
   const int ng = static_cast<int>(gears.size());
-  double fore = gears.front().x;
-  for (const gear::GearParams& gp : gears) fore = std::min(fore, gp.x);
+  x0_ = gearStartPositions(gears, motion);
   phig_.resize(p_, ng);
   partic_.resize(p_, ng);
   for (int g = 0; g < ng; ++g) {
     const gear::GearParams& gp = gears[g];
     const gear::GearStatic& gs = statics.gears[g];
-    // Gears behind the foremost one start behind it on the runway.
-    x0_.push_back(motion.start - (gp.x - fore));
     tracks_.push_back(&tracks[g]);
     r0_.push_back(statics.runway_height[g]);
     s0_.push_back(gs.stroke);
