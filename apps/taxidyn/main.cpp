@@ -256,10 +256,16 @@ int cmdStatic(const Options& o) {
   const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
   const run::Model model = run::buildModel(cfg);
   const int all = model.modes.modes();
-  std::vector<std::string> sets = o.sets;
-  sets.push_back("analysis.method=time-history");
-  sets.push_back("analysis.th_modes=" + std::to_string(all));
-  const run::Model full = run::buildModel(config::loadConfig(o.config, sets));
+  // All modes: the same modal model (its eigensolution is most of the cost), the
+  // direct method in every mode, the statics solved again in them.
+  run::Model full = model;
+  full.cfg.analysis.method = config::Method::TimeHistory;
+  full.cfg.analysis.th_modes = all;
+  try {
+    full.statics = statics::solveStatics(full.modes, cfg.gears, model.statics.runway_height);
+  } catch (const ConfigError& e) {
+    throw ConfigError(cfg.file, e.key(), e.detail() + " (in all " + std::to_string(all) + " modes)");
+  }
   const run::Simulation sim(model), sim_all(full);
   std::string out = "quantity,run,all_modes\n";
   auto row = [&](const std::string& name, double a, double b) {
