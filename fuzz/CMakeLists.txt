@@ -13,8 +13,8 @@ set(_fuzz_san -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-
 
 # The engine code under test, instrumented for coverage and sanitized. These are the
 # project's own stage libraries: in a fuzz build directory they get these flags too.
-foreach(_lib taxidyn_common taxidyn_structure taxidyn_gear taxidyn_runway taxidyn_loads taxidyn_config
-             taxidyn_statics taxidyn_run)
+foreach(_lib taxidyn_common taxidyn_structure taxidyn_gear taxidyn_runway taxidyn_loads taxidyn_import
+             taxidyn_config taxidyn_statics taxidyn_run)
   get_target_property(_type ${_lib} TYPE)
   if(NOT _type STREQUAL "INTERFACE_LIBRARY")
     target_compile_options(${_lib} PRIVATE -fsanitize=fuzzer-no-link ${_fuzz_san})
@@ -43,3 +43,11 @@ target_compile_definitions(fuzz_config PRIVATE FUZZ_DATA_DIR="${CMAKE_CURRENT_SO
 
 taxidyn_fuzzer(fuzz_profile)
 target_link_libraries(fuzz_profile PRIVATE taxidyn_runway)
+
+# The FE readers: CalculiX .frd (with .dat, .inp), Nastran punch and bulk data.
+foreach(_f fuzz_frd fuzz_punch fuzz_bulk)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_f}.cpp)
+    taxidyn_fuzzer(${_f})
+    target_link_libraries(${_f} PRIVATE taxidyn_import)
+  endif()
+endforeach()

@@ -7,6 +7,7 @@ pkgs=(
   libeigen3-dev libfftw3-dev libspdlog-dev libfmt-dev libcli11-dev libtomlplusplus-dev
   libgtest-dev googletest libbenchmark-dev
   python3 python3-numpy python3-matplotlib
+  calculix-ccx  # ccx: the FE solver whose modes tests import (tests/import)
   clang libclang-rt-14-dev  # fuzz/: clang 14 and its libFuzzer, ASan and UBSan runtimes
 )
 

@@ -1,5 +1,9 @@
 #include "taxidyn/common/text.hpp"
 
+#include <charconv>
+#include <cmath>
+#include <system_error>
+
 namespace taxidyn {
 
 std::string_view trim(std::string_view s, std::string_view blanks) {
@@ -7,6 +11,37 @@ std::string_view trim(std::string_view s, std::string_view blanks) {
   if (first == std::string_view::npos) return {};
   const auto last = s.find_last_not_of(blanks);
   return s.substr(first, last - first + 1);
+}
+
+Parsed parseNumber(std::string_view s, double& out) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);  // from_chars refuses '+'
+  if (s.empty()) return Parsed::NotNumber;
+  const char* end = s.data() + s.size();
+  double v = 0;
+  const auto res = std::from_chars(s.data(), end, v, std::chars_format::general);
+  if (res.ptr != end) return Parsed::NotNumber;
+  if (res.ec == std::errc::result_out_of_range) return Parsed::NotFinite;
+  if (res.ec != std::errc()) return Parsed::NotNumber;
+  if (!std::isfinite(v)) return Parsed::NotFinite;
+  out = v;
+  return Parsed::Finite;
+}
+
+std::string shown(std::string_view field) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (std::size_t i = 0; i < field.size(); ++i) {
+    const auto u = static_cast<unsigned char>(field[i]);
+    if (i >= 40 && (u & 0xC0) != 0x80) return out + "...";
+    if (u < 0x20 || u == 0x7f) {
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 0xf];
+    } else {
+      out += field[i];
+    }
+  }
+  return out;
 }
 
 }  // namespace taxidyn

@@ -26,40 +26,6 @@ constexpr std::string_view kBlanks = " \t\r\f\v";
 // downstream (slopes times speed and tire damping).
 constexpr double kMaxMagnitude = 1e50;
 
-enum class Parsed { Finite, NotFinite, NotNumber };
-
-// Parses a whole (trimmed) field; nan, inf and out-of-range values are numbers but
-// not finite ones.
-Parsed parseNumber(std::string_view s, double& out) {
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);  // from_chars refuses '+'
-  if (s.empty()) return Parsed::NotNumber;
-  const char* end = s.data() + s.size();
-  const auto res = std::from_chars(s.data(), end, out, std::chars_format::general);
-  if (res.ptr != end) return Parsed::NotNumber;
-  if (res.ec == std::errc::result_out_of_range) return Parsed::NotFinite;
-  if (res.ec != std::errc()) return Parsed::NotNumber;
-  return std::isfinite(out) ? Parsed::Finite : Parsed::NotFinite;
-}
-
-// A field as messages show it: control characters escaped (\xNN), cut after about 40
-// bytes (at a character boundary).
-std::string shown(std::string_view field) {
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out;
-  for (std::size_t i = 0; i < field.size(); ++i) {
-    const auto u = static_cast<unsigned char>(field[i]);
-    if (i >= 40 && (u & 0xC0) != 0x80) return out + "...";
-    if (u < 0x20 || u == 0x7f) {
-      out += "\\x";
-      out += kHex[u >> 4];
-      out += kHex[u & 0xf];
-    } else {
-      out += field[i];
-    }
-  }
-  return out;
-}
-
 std::vector<std::string_view> splitFields(std::string_view line) {
   std::vector<std::string_view> fields;
   std::size_t from = 0;

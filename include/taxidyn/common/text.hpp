@@ -1,5 +1,7 @@
 #pragma once
-// Small text helpers shared by the readers of configs, overrides and profiles.
+// Small text helpers shared by the readers of configs, overrides, profiles and the
+// FE solvers' files.
+#include <string>
 #include <string_view>
 
 namespace taxidyn {
@@ -7,5 +9,16 @@ namespace taxidyn {
 // `s` without its leading and trailing characters that are in `blanks`; empty when it
 // has no other character. A view into `s`: nothing is copied.
 std::string_view trim(std::string_view s, std::string_view blanks);
+
+enum class Parsed { Finite, NotFinite, NotNumber };
+
+// Parses the whole of `s` (already trimmed) as a decimal number, a leading '+'
+// allowed: Finite, or NotFinite for nan, inf and values out of double's range (1e400),
+// or NotNumber (empty, trailing text). `out` is set only when Finite.
+Parsed parseNumber(std::string_view s, double& out);
+
+// A field as messages show it: control characters escaped (\xNN), cut after about 40
+// bytes (at a character boundary).
+std::string shown(std::string_view field);
 
 }  // namespace taxidyn
