@@ -14,3 +14,9 @@ target_compile_definitions(synth_bench PRIVATE TAXIDYN_SOURCE_DIR="${PROJECT_SOU
 add_executable(kernels_bench kernels_bench.cpp)
 target_link_libraries(kernels_bench PRIVATE taxidyn_config taxidyn_gear taxidyn_common benchmark::benchmark)
 target_compile_definitions(kernels_bench PRIVATE TAXIDYN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The Nastran reader on a generated 5000-grid × 1000-mode punch file (about 810 MB),
+# written to and removed from a scratch directory of the build tree.
+add_executable(import_bench import_bench.cpp)
+target_link_libraries(import_bench PRIVATE taxidyn_import benchmark::benchmark)
+target_compile_definitions(import_bench PRIVATE TAXIDYN_BENCH_SCRATCH="${CMAKE_CURRENT_BINARY_DIR}/import-scratch")
