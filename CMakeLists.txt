@@ -97,9 +97,9 @@ taxidyn_stage(timehist taxidyn_statics taxidyn_structure taxidyn_gear taxidyn_ru
 taxidyn_stage(stream taxidyn_common)
 taxidyn_stage(synth taxidyn_stream taxidyn_fftw3)
 # Readers of the FE solvers' files (CalculiX, Nastran) and of the neutral modal format.
-taxidyn_stage(import taxidyn_structure)
+taxidyn_stage(import taxidyn_structure taxidyn_toml)
 taxidyn_stage(config taxidyn_structure taxidyn_gear taxidyn_runway taxidyn_loads taxidyn_import taxidyn_toml)
-taxidyn_stage(run taxidyn_config taxidyn_statics taxidyn_timehist taxidyn_synth taxidyn_loads taxidyn_stream)
+taxidyn_stage(run taxidyn_config taxidyn_import taxidyn_statics taxidyn_timehist taxidyn_synth taxidyn_loads taxidyn_stream)
 
 add_executable(taxidyn apps/taxidyn/main.cpp)
 target_link_libraries(taxidyn PRIVATE taxidyn_run CLI11::CLI11 taxidyn_spdlog)

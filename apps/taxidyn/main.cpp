@@ -33,6 +33,7 @@ struct Options {
   double checkpoint_every = 60;   // --checkpoint-every SECONDS (wall clock)
   std::string resume;             // --resume FILE
   std::string format = "auto";    // --format csv|f64|auto
+  std::string save;               // modes --save FILE
 };
 
 // Set by SIGINT/SIGTERM: the run stops at the next window boundary.
@@ -237,6 +238,10 @@ int cmdModes(const Options& o) {
   const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
   const run::Model model = run::buildModel(cfg);
   const structure::ModalModel& m = model.modes;
+  if (!o.save.empty()) {
+    run::saveModalModel(model, o.save);
+    spdlog::info("{}: {} modes, {} channels saved in {}", cfg.file, m.modes(), m.channels(), o.save);
+  }
   std::string out = "index,kind,frequency_hz,generalized_mass\n";
   for (int j = 0; j < m.modes(); ++j) {
     out += std::to_string(j + 1) + "," + structure::modeKindName(m.kind[j]) + ",";
@@ -326,6 +331,7 @@ int main(int argc, char** argv) {
   run->add_option("--resume", o.resume, "continue the run of this config from a checkpoint FILE");
   CLI::App* modes = app.add_subcommand("modes", "list the modes: index, kind, frequency [Hz], generalized mass");
   addCommon(modes);
+  modes->add_option("--save", o.save, "also write the model in the neutral modal format: FILE (TOML) and its CSV tables beside it");
   CLI::App* stat = app.add_subcommand("static", "static equilibrium: gear loads, strokes, tire deflections, channel values");
   addCommon(stat);
   CLI::App* check = app.add_subcommand("check", "validate a config and build its model");

@@ -13,6 +13,17 @@ std::string_view trim(std::string_view s, std::string_view blanks) {
   return s.substr(first, last - first + 1);
 }
 
+std::vector<std::string_view> splitFields(std::string_view line, std::string_view blanks) {
+  std::vector<std::string_view> fields;
+  std::size_t from = 0;
+  for (;;) {
+    const auto comma = line.find(',', from);
+    fields.push_back(trim(line.substr(from, comma == std::string_view::npos ? comma : comma - from), blanks));
+    if (comma == std::string_view::npos) return fields;
+    from = comma + 1;
+  }
+}
+
 Parsed parseNumber(std::string_view s, double& out) {
   if (!s.empty() && s.front() == '+') s.remove_prefix(1);  // from_chars refuses '+'
   if (s.empty()) return Parsed::NotNumber;

@@ -9,6 +9,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <tuple>
@@ -21,6 +23,10 @@
 #include "toml_guard.hpp"
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
+#include "taxidyn/import/calculix.hpp"
+#include "taxidyn/import/fe_importer.hpp"
+#include "taxidyn/import/modal_file.hpp"
+#include "taxidyn/import/nastran.hpp"
 
 namespace taxidyn::config {
 
@@ -141,7 +147,16 @@ NodeRef readStickNode(TableReader& r, const structure::StickParams& s, const Nod
 }
 
 NodeRef readNode(TableReader& r, const Structure& st) {
-  if (st.type == StructureType::Stick) return readStickNode(r, st.stick, st.index);
+  if (st.type >= StructureType::Modal && r.has("grid")) {
+    // An imported model's grid by its id (a number or, in a saved model, a name).
+    const std::string id = r.isText("grid") ? r.text("grid")
+                                             : std::to_string(r.integer("grid", std::numeric_limits<int>::min(),
+                                                                        std::numeric_limits<int>::max(), "a grid id"));
+    const int i = st.index.find(id);
+    if (i < 0) r.fail("grid", "\"" + printable(id) + "\"", "a grid of the model (" + nearestNodeText(st.stick, 0, 0) + " to the origin)");
+    return {i, "grid"};
+  }
+  if (st.type != StructureType::Beam) return readStickNode(r, st.stick, st.index);
   const structure::BeamParams& beam = st.beam;
   const int nodes = beam.elements + 1;
   const bool by_node = r.has("node");
@@ -292,18 +307,88 @@ structure::StickParams readStick(TableReader& r, double gravity, const fs::path&
   return s;
 }
 
-// [structure]: its type and the stick model it is (a beam's included).
+// A file key of [structure]: a path, relative to the config's folder.
+std::string readPath(TableReader& r, const char* key, const fs::path& dir, bool required) {
+  if (!r.has(key)) {
+    if (required) r.missing(key, "the path of a file");
+    return "";
+  }
+  const std::string file = r.text(key);
+  if (file.empty() || printable(file) != file) r.fail(key, r.seen(key, 0), "the path of a file");
+  const fs::path p(file);
+  return (p.is_absolute() ? p : dir / p).string();
+}
+
+// [structure] of an imported type: its files and options; its grids become the
+// nodes that gears, cuts and points refer to.
+void readImported(TableReader& r, RunConfig& c, const fs::path& dir) {
+  ImportParams& ip = c.imported;
+  using Reader = std::function<void(structure::fe::ImportSink&)>;
+  Reader read;
+  switch (c.structure_type) {
+    case StructureType::Modal:
+      ip.file = readPath(r, "file", dir, true);
+      break;
+    case StructureType::Calculix:
+      ip.file = readPath(r, "frd", dir, true);
+      ip.dat = readPath(r, "dat", dir, false);
+      ip.inp = readPath(r, "inp", dir, false);
+      read = [files = import::CalculixFiles{ip.file, ip.dat, ip.inp}](structure::fe::ImportSink& s) { import::readCalculix(files, s); };
+      break;
+    default:
+      ip.file = readPath(r, "punch", dir, true);
+      ip.bulk = readPath(r, "bulk", dir, true);
+      read = [files = import::NastranFiles{ip.file, ip.bulk}](structure::fe::ImportSink& s) { import::readNastran(files, s); };
+      break;
+  }
+  if (c.structure_type != StructureType::Modal) {
+    ip.modes = r.has("modes") ? r.integer("modes", 1, 1 << 20, "a count of flexible modes to keep") : 0;
+    ip.rigid_below = r.real("rigid_below", {Sign::Positive, "Hz"}, ip.rigid_below);
+    if (r.has("masses_file")) {
+      ip.use_mass_table = true;
+      const std::string file = readPath(r, "masses_file", dir, true);
+      for (TableReader& row : readCsvRows(file, {})) {
+        structure::fe::PointMass m;
+        m.grid = row.integer("grid", 0, std::numeric_limits<int>::max(), "a grid id");
+        m.mass = row.real("mass", {Sign::NonNegative, "mass"});
+        m.dx = row.real("dx", kPosition, 0.0);
+        m.dy = row.real("dy", kPosition, 0.0);
+        m.iyy = row.real("jy", kRotaryInertia, 0.0);
+        m.ixx = row.real("jx", kRotaryInertia, 0.0);
+        row.finish();
+        ip.mass_table.push_back(m);
+      }
+    }
+  }
+  // The grids, for references by name (the grid id) or position.
+  if (c.structure_type == StructureType::Modal) {
+    const import::ModalFile f = import::readModalHeader(ip.file);
+    for (const auto& g : f.grids.grids) c.stick.nodes.push_back({g.name, g.x, g.y});
+    c.stick.symmetric = f.grids.symmetric;
+  } else {
+    for (const auto& g : import::readMesh(read).grids) c.stick.nodes.push_back({std::to_string(g.id), g.x, g.y});
+  }
+}
+
+// [structure]: its type and the stick model it is (a beam's included), or the files
+// of an imported one.
 void readStructure(TableReader& root, RunConfig& c, const fs::path& dir) {
   const double gravity = root.real("gravity", {Sign::Positive, "length/time^2"});
   TableReader r = root.table("structure", "a table [structure]");
-  const StructureType types[] = {StructureType::Beam, StructureType::Stick};
-  c.structure_type = types[r.choice("type", {"beam", "stick"}, 0)];
+  const StructureType types[] = {StructureType::Beam, StructureType::Stick, StructureType::Modal,
+                                 StructureType::Calculix, StructureType::Nastran};
+  c.structure_type = types[r.choice("type", {"beam", "stick", "modal", "calculix", "nastran"}, 0)];
   if (c.structure_type == StructureType::Beam) {
     c.beam = readBeam(r, gravity);
-  } else {
+  } else if (c.structure_type == StructureType::Stick) {
     c.stick = readStick(r, gravity, dir);
+  } else {
+    readImported(r, c, dir);
   }
-  const double damping = r.real("damping", {Sign::NonNegative, ""}, c.beam.damping);
+  // A saved model has its damping per mode (edit the file to change it).
+  const double damping = c.structure_type == StructureType::Modal
+                             ? c.beam.damping
+                             : r.real("damping", {Sign::NonNegative, ""}, c.beam.damping);
   if (damping >= 1) r.fail("damping", r.seen("damping", damping), "a damping ratio 0 <= zeta < 1");
   r.finish();
   c.beam.damping = damping;
@@ -525,7 +610,44 @@ std::vector<structure::CutParams> readCuts(TableReader& root, const Structure& s
                  c.cut.name = name;
                  const structure::CutLoad loads[] = {structure::CutLoad::Shear, structure::CutLoad::Moment,
                                                      structure::CutLoad::Torsion};
-                 if (r.has("element")) {
+                 if (st.type >= StructureType::Modal) {
+                   // A model known at grids: the cut at a grid, across an axis, its free body
+                   // the grids beyond or behind it (or those listed).
+                   c.cut.node = readNode(r, st).node;
+                   const bool along_y = r.choice("axis", {"x", "y"}) == 1;
+                   c.cut.axis_x = along_y ? 0.0 : 1.0;
+                   c.cut.axis_y = along_y ? 1.0 : 0.0;
+                   c.cut.beyond = r.choice("free_body", {"beyond", "behind"}) == 0;
+                   c.cut.load = loads[r.choice("load", {"shear", "moment", "torsion"})];
+                   if (r.has("grids")) {
+                     bool numeric = true;
+                     for (const auto& n : s.nodes) numeric = numeric && !n.name.empty() &&
+                                                             n.name.find_first_not_of("-0123456789") == std::string::npos;
+                     if (numeric) {
+                       for (int id : r.integers("grids", std::numeric_limits<int>::min(), std::numeric_limits<int>::max(), "a grid id", {})) {
+                         const int k = st.index.find(std::to_string(id));
+                         if (k < 0) r.fail("grids", std::to_string(id), "grids of the model");
+                         c.cut.grids.push_back(k);
+                       }
+                     } else {
+                       std::vector<std::string_view> names;
+                       for (const auto& n : s.nodes) names.push_back(n.name);
+                       for (std::size_t k : r.choices("grids", names, {})) c.cut.grids.push_back(static_cast<int>(k));
+                     }
+                   } else {
+                     // The half-plane: (p − c)·e beyond (or behind) by more than 1e-9 of the model's size.
+                     const auto& at = s.nodes[c.cut.node];
+                     double size = 0;
+                     for (const auto& n : s.nodes) size = std::max(size, std::hypot(n.x - at.x, n.y - at.y));
+                     for (size_t k = 0; k < s.nodes.size(); ++k) {
+                       const double d = (s.nodes[k].x - at.x) * c.cut.axis_x + (s.nodes[k].y - at.y) * c.cut.axis_y;
+                       if (c.cut.beyond ? d > 1e-9 * size : d < -1e-9 * size) c.cut.grids.push_back(static_cast<int>(k));
+                     }
+                   }
+                   if (c.cut.grids.empty())
+                     r.fail("free_body", c.cut.beyond ? "\"beyond\"" : "\"behind\"", "a free body with grids (none lie on that side)");
+                   c.node = -1;
+                 } else if (r.has("element")) {
                    // A cut on any element: at one of its end nodes, with the free body named.
                    int e = -1;
                    if (r.isText("element")) {
@@ -659,7 +781,8 @@ RunConfig validate(const toml::table& table, const Source& source) {
   c.gears = readGears(root, st);
   c.runway = readRunway(root, dir, source.file, c.stick.symmetric);
   c.motion = readMotion(root);
-  c.analysis = readAnalysis(root, structure::stickDofs(c.stick), c.motion);
+  // An imported model's mode count is known when it is read (run::buildModel checks it).
+  c.analysis = readAnalysis(root, c.importedStructure() ? 1 << 20 : structure::stickDofs(c.stick), c.motion);
   c.cuts = readCuts(root, st);
   c.output = readOutput(root, st, c.points);
   const size_t n_node_points = c.points.size();

@@ -9,21 +9,79 @@
 
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
+#include "taxidyn/import/calculix.hpp"
+#include "taxidyn/import/fe_importer.hpp"
+#include "taxidyn/import/modal_file.hpp"
+#include "taxidyn/import/nastran.hpp"
 #include "taxidyn/run/driver.hpp"
 
 namespace taxidyn::run {
 
+namespace {
+
+import::FeImportParams feParams(const config::RunConfig& cfg) {
+  import::FeImportParams p;
+  p.file = cfg.imported.file;
+  p.gravity = cfg.stick.gravity;
+  p.damping = cfg.stick.damping;
+  p.max_modes = cfg.imported.modes;
+  p.rigid_below = cfg.imported.rigid_below;
+  p.use_mass_table = cfg.imported.use_mass_table;
+  p.mass_table = cfg.imported.mass_table;
+  return p;
+}
+
+// The producer of an imported structure: a neutral file, or an FE solver's files.
+structure::ModalModel importedModel(const config::RunConfig& cfg, std::shared_ptr<const structure::GridModel>& grids) {
+  const config::ImportParams& ip = cfg.imported;
+  if (cfg.structure_type == config::StructureType::Modal) {
+    import::ModalFile f = import::readModalHeader(ip.file);
+    if (f.gravity != cfg.stick.gravity)
+      throw ConfigError("", "gravity", "got " + shortest(cfg.stick.gravity) + "; expected the modal model's " +
+                                           shortest(f.gravity) + " (" + ip.file + " was saved with it)");
+    structure::ModalModel m = import::readModalModel(f, cfg.request());
+    grids = std::make_shared<structure::GridModel>(std::move(f.grids));
+    return m;
+  }
+  std::function<void(structure::fe::ImportSink&)> read;
+  if (cfg.structure_type == config::StructureType::Calculix) {
+    read = [f = import::CalculixFiles{ip.file, ip.dat, ip.inp}](structure::fe::ImportSink& s) { import::readCalculix(f, s); };
+  } else {
+    read = [f = import::NastranFiles{ip.file, ip.bulk}](structure::fe::ImportSink& s) { import::readNastran(f, s); };
+  }
+  std::vector<std::string> names;
+  for (const auto& n : cfg.stick.nodes) names.push_back(n.name);
+  import::FeImporter imp(feParams(cfg), names, cfg.request());
+  import::importWith(read, imp);
+  spdlog::info("{}: {}", ip.file, imp.report().text());
+  grids = std::make_shared<structure::GridModel>(imp.grids());
+  return imp.model();
+}
+
+}  // namespace
+
 Model buildModel(const config::RunConfig& cfg) {
-  Model m{cfg, {}, {}, {}};
+  Model m{cfg, {}, {}, {}, {}};
   try {
-    // The producer: the stick model (a beam is one), its modes, the run's rows and maps.
-    const structure::StickModel stick(cfg.stick);
-    m.modes = structure::buildModalModel(stick, structure::solveModes(stick), cfg.request());
+    if (cfg.importedStructure()) {
+      m.modes = importedModel(cfg, m.grids);
+    } else {
+      // The producer: the stick model (a beam is one), its modes, the run's rows and maps.
+      const structure::StickModel stick(cfg.stick);
+      m.modes = structure::buildModalModel(stick, structure::solveModes(stick), cfg.request());
+    }
     const int nr = static_cast<int>(m.modes.rigid.size());
     if (cfg.analysis.th_modes < nr)
       throw ConfigError("", "analysis.th_modes",
                         "got " + std::to_string(cfg.analysis.th_modes) + "; expected at least the model's " +
                             std::to_string(nr) + " rigid-body modes");
+    for (const char* key : {"th_modes", "fd_modes"}) {
+      const int v = std::string(key) == "th_modes" ? cfg.analysis.th_modes : cfg.analysis.fd_modes;
+      if (v > m.modes.modes() && (key[0] == 't' || cfg.analysis.method == config::Method::Hybrid))
+        throw ConfigError("", std::string("analysis.") + key,
+                          "got " + std::to_string(v) + "; expected at most the model's " +
+                              std::to_string(m.modes.modes()) + " modes");
+    }
     // Each gear on its own track; the statics on the heights under the wheels at t = 0.
     const std::vector<double> x0 = timehist::gearStartPositions(cfg.gears, cfg.motion);
     std::vector<double> heights;
@@ -37,6 +95,53 @@ Model buildModel(const config::RunConfig& cfg) {
     throw ConfigError(cfg.file, e.key(), e.detail());
   }
   return m;
+}
+
+void saveModalModel(const Model& model, const std::string& path) {
+  const config::RunConfig& cfg = model.cfg;
+  import::ModalSave s;
+  s.model = &model.modes;
+  s.source = cfg.file;
+  for (const auto& g : cfg.gears) s.gears.push_back(cfg.stick.nodes[g.node].name);
+  structure::GridModel grids;
+  if (model.grids) {
+    // An import keeps shapes only where the run needs them: w at the gears.
+    s.grids = model.grids.get();
+    s.slopes = false;
+    for (const auto& g : cfg.gears) s.shape_grids.push_back(g.node);
+    s.shapes = model.modes.gear_rows;
+  } else {
+    // A stick model: every node, its shapes, and its masses lumped (elements half to
+    // each end, with the torsion inertia on the element's axis) for cuts made later.
+    const structure::StickModel stick(cfg.stick);
+    const structure::ModeShapes sh = structure::solveModes(stick);
+    grids.gravity = cfg.stick.gravity;
+    grids.symmetric = cfg.stick.symmetric;
+    for (const auto& n : cfg.stick.nodes) {
+      structure::GridPoint p;
+      p.name = n.name;
+      p.x = n.x;
+      p.y = n.y;
+      grids.grids.push_back(p);
+    }
+    for (int e = 0; e < stick.elements(); ++e) {
+      const structure::StickElement& el = cfg.stick.elements[e];
+      const double half = 0.5 * el.mass_per_length * stick.length(e), ip = 0.5 * el.polar_inertia * stick.length(e);
+      const Eigen::Vector2d d = stick.direction(e);
+      for (int k : {el.a, el.b}) grids.grids[k].addMass(half, 0, 0, ip * d.y() * d.y(), ip * d.x() * d.x());
+    }
+    for (const auto& lm : cfg.stick.masses) grids.grids[lm.node].addMass(lm.mass, lm.dx, lm.dy, lm.jy, lm.jx);
+    s.grids = &grids;
+    s.shapes.setZero(3 * stick.nodes(), sh.phi.cols());
+    for (int k = 0; k < stick.nodes(); ++k) {
+      s.shape_grids.push_back(k);
+      for (int d = 0; d < 3; ++d) {
+        const int i = stick.dof(k, static_cast<structure::Dof>(d));
+        if (i >= 0) s.shapes.row(3 * k + d) = sh.phi.row(i);
+      }
+    }
+  }
+  import::writeModalFile(path, s);
 }
 
 namespace {

@@ -26,17 +26,6 @@ constexpr std::string_view kBlanks = " \t\r\f\v";
 // downstream (slopes times speed and tire damping).
 constexpr double kMaxMagnitude = 1e50;
 
-std::vector<std::string_view> splitFields(std::string_view line) {
-  std::vector<std::string_view> fields;
-  std::size_t from = 0;
-  for (;;) {
-    const auto comma = line.find(',', from);
-    fields.push_back(trim(line.substr(from, comma == std::string_view::npos ? comma : comma - from), kBlanks));
-    if (comma == std::string_view::npos) return fields;
-    from = comma + 1;
-  }
-}
-
 // A header is a first line none of whose fields reads as a number.
 bool isHeader(const std::vector<std::string_view>& fields) {
   for (std::string_view f : fields) {
@@ -73,7 +62,7 @@ TabulatedParams readProfileCsv(const std::string& path) {
     // Blank lines and comments carry no data.
     if (body.empty() || body.front() == '#') continue;
 
-    const auto fields = splitFields(body);
+    const auto fields = splitFields(body, kBlanks);
     const bool first = !seen_first;
     seen_first = true;
     if (first && isHeader(fields)) continue;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "taxidyn/common/error.hpp"
+#include "taxidyn/structure/grid_model.hpp"
 
 namespace taxidyn::structure {
 
@@ -58,39 +59,16 @@ ModalModel ModalModel::truncated(int p) const {
 
 namespace {
 
-// Sign rule (spec §1): w at the first node (in the order given) with a non-negligible
-// w is positive. A mode without w (pure torsion of a shaft along y: its w is round-off)
-// takes the rule on its slopes a, then b, so that its sign is not left to round-off.
-bool signBy(const StickModel& s, Dof d, Eigen::Ref<Eigen::VectorXd> v) {
-  double m = 0.0;
-  for (int k = 0; k < s.nodes(); ++k) {
-    if (s.dof(k, d) >= 0) m = std::max(m, std::abs(v(s.dof(k, d))));
-  }
-  if (!(m > 0.0)) return false;
-  for (int k = 0; k < s.nodes(); ++k) {
-    if (s.dof(k, d) < 0) continue;
-    const double x = v(s.dof(k, d));
-    if (std::abs(x) >= 1e-9 * m) {
-      if (x < 0) v = -v;
-      return true;
-    }
-  }
-  return false;
-}
-
+// Sign rule (spec §1) on the mode's w, a and b at the nodes in their order (absent
+// DOFs as zeros).
 void fixSign(const StickModel& s, Eigen::Ref<Eigen::VectorXd> v) {
-  double wmax = 0.0, smax = 0.0;  // largest w, largest slope times the model's size [length]
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(s.nodes()), a = w, b = w;
   for (int k = 0; k < s.nodes(); ++k) {
-    wmax = std::max(wmax, std::abs(v(s.dof(k, Dof::W))));
-    for (Dof d : {Dof::A, Dof::B}) {
-      if (s.dof(k, d) >= 0) smax = std::max(smax, std::abs(v(s.dof(k, d))) * s.size());
-    }
+    w(k) = v(s.dof(k, Dof::W));
+    a(k) = v(s.dof(k, Dof::A));
+    if (s.dof(k, Dof::B) >= 0) b(k) = v(s.dof(k, Dof::B));
   }
-  if (wmax > 1e-9 * smax) {
-    signBy(s, Dof::W, v);
-  } else if (!signBy(s, Dof::A, v)) {
-    signBy(s, Dof::B, v);
-  }
+  if (signRuleFactor(w, a, b, s.size()) < 0) v = -v;
 }
 
 }  // namespace

@@ -26,7 +26,13 @@ std::vector<structure::CutParams> allCuts(const structure::StickParams& st) {
       for (FreeBody fb : {FreeBody::ElementSide, FreeBody::NodeSide}) {
         for (CutLoad load : {CutLoad::Shear, CutLoad::Moment, CutLoad::Torsion}) {
           if (load == CutLoad::Torsion && !(st.elements[e].gj > 0)) continue;
-          cuts.push_back({"c" + std::to_string(cuts.size()), e, node, fb, load});
+          structure::CutParams c;
+          c.name = "c" + std::to_string(cuts.size());
+          c.element = e;
+          c.node = node;
+          c.free_body = fb;
+          c.load = load;
+          cuts.push_back(c);
         }
       }
     }

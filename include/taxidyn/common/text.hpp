@@ -3,12 +3,16 @@
 // FE solvers' files.
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace taxidyn {
 
 // `s` without its leading and trailing characters that are in `blanks`; empty when it
 // has no other character. A view into `s`: nothing is copied.
 std::string_view trim(std::string_view s, std::string_view blanks);
+
+// The comma-separated fields of `line`, each trimmed of `blanks` (views into `line`).
+std::vector<std::string_view> splitFields(std::string_view line, std::string_view blanks);
 
 enum class Parsed { Finite, NotFinite, NotNumber };
 

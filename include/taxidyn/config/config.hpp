@@ -8,6 +8,7 @@
 #include "taxidyn/loads/channels.hpp"
 #include "taxidyn/runway/profile.hpp"
 #include "taxidyn/structure/beam.hpp"
+#include "taxidyn/structure/fe_import.hpp"
 #include "taxidyn/structure/request.hpp"
 #include "taxidyn/structure/stick.hpp"
 #include "taxidyn/timehist/events.hpp"
@@ -43,14 +44,28 @@ struct AnalysisParams {
   std::vector<timehist::EventKind> stop_on;  // events that end the run (exit 3), in EventKind order; default none
 };
 
-// Kind of [structure]: the reference's uniform beam or a stick model.
-enum class StructureType { Beam, Stick };  // "beam", "stick"
+// Kind of [structure]: the reference's uniform beam, a stick model, or modes known at
+// grids: a neutral modal file (taxidyn modes --save), CalculiX or Nastran results.
+enum class StructureType { Beam, Stick, Modal, Calculix, Nastran };  // "beam", "stick", "modal", "calculix", "nastran"
+
+// An imported structure's files and options (paths resolved against the config's folder).
+struct ImportParams {
+  std::string file;        // modal: the model's TOML; calculix: the .frd; nastran: the punch file
+  std::string dat, inp;    // calculix: eigenvalues (.dat) and deck (.inp, for masses); "" if not given
+  std::string bulk;        // nastran: the bulk data deck (GRID, CONM2)
+  bool use_mass_table = false;                       // masses_file given: it replaces the deck's masses
+  std::vector<structure::fe::PointMass> mass_table;  // its rows
+  int modes = 0;           // flexible modes to keep; 0: all
+  double rigid_below = 0.05;  // the solver's rigid modes are below this [Hz]
+};
 
 struct RunConfig {
   std::string file;                                  // path the config was read from
   StructureType structure_type = StructureType::Beam;
   structure::BeamParams beam;                        // [structure] of type "beam" and top-level gravity
-  structure::StickParams stick;                      // the structure as a stick model (a beam's too)
+  structure::StickParams stick;                      // the structure as a stick model (a beam's too); an
+                                                     // imported one's grids as its nodes, without elements
+  ImportParams imported;                             // [structure] of type modal, calculix, nastran
   std::vector<gear::GearParams> gears;               // [gear.<name>], sorted fore to aft (x, then y)
   std::vector<runway::NamedFeature> runway;          // [runway.<name>]
   timehist::MotionParams motion;                     // [motion]
@@ -59,6 +74,7 @@ struct RunConfig {
   std::vector<structure::PointParams> points;        // output nodes, then [point.<name>]
   loads::OutputParams output;                        // [output]
 
+  bool importedStructure() const { return structure_type >= StructureType::Modal; }
   // What the run asks of the modal model: gear nodes, cuts, points.
   structure::ModelRequest request() const;
 };

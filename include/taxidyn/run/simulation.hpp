@@ -11,6 +11,7 @@
 #include "taxidyn/runway/profile.hpp"
 #include "taxidyn/stream/sink.hpp"
 #include "taxidyn/stream/summary.hpp"
+#include "taxidyn/structure/grid_model.hpp"
 #include "taxidyn/structure/modal_model.hpp"
 #include "taxidyn/synth/synth.hpp"
 #include "taxidyn/statics/statics.hpp"
@@ -24,9 +25,15 @@ struct Model {
   structure::ModalModel modes;          // all modes, with the run's gear rows and channel maps
   statics::StaticEquilibrium statics;   // static state in the time history's modes
   std::vector<runway::Profile> tracks;  // the runway under each gear (its lateral track)
+  // An imported model's grids and lumped masses (for a save); null for a stick model.
+  std::shared_ptr<const structure::GridModel> grids;
 };
 // Throws ConfigError (file = cfg.file) when the model cannot be built.
 Model buildModel(const config::RunConfig& cfg);
+
+// Writes the model of `model` in the neutral modal format (import/modal_file.hpp):
+// its modes, grids, shapes and every channel's recovery map.
+void saveModalModel(const Model& model, const std::string& path);
 
 struct RunStats {
   long steps = 0;           // integration steps taken [-]

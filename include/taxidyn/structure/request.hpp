@@ -24,6 +24,13 @@ struct CutParams {
   int node = 0;       // 0-based end node of that element at which the cut is taken
   FreeBody free_body = FreeBody::NodeSide;
   CutLoad load = CutLoad::Moment;
+  // A model known only at grids (structure/grid_model.hpp) has no elements: a cut is
+  // at grid `node`, across the axis e = (axis_x, axis_y), and its free body is the set
+  // of grids `grids` on the +e side (beyond) or the −e side of the cut. Empty for a
+  // stick model.
+  double axis_x = 1, axis_y = 0;
+  bool beyond = true;
+  std::vector<int> grids;
 };
 
 // Point quantities: w, ẅ, ẅ/g (0 at rest; elastic motion included).
