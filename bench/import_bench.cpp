@@ -26,6 +26,7 @@
 #include <string_view>
 #include <vector>
 
+#include "taxidyn/import/fe_importer.hpp"
 #include "taxidyn/import/nastran.hpp"
 
 namespace {
@@ -158,7 +159,8 @@ void generate() {
       w.header("$EIGENVECTOR");
       w.header("$REAL OUTPUT");
       w.header("$SUBCASE ID =           1");
-      const double lambda = m <= 6 ? 1e-6 * (m - 3) : std::pow(2 * M_PI * (0.5 + 0.1 * m), 2);
+      // Three rigid modes (the grids span y: bounce, pitch, roll), round-off around 0.
+      const double lambda = m <= 3 ? 1e-6 * (m - 2) : std::pow(2 * M_PI * (0.5 + 0.1 * m), 2);
       std::snprintf(line, sizeof line, "$EIGENVALUE = %14.7E  MODE =%6d", lambda, m);
       w.header(line);
       for (int g = 1; g <= g_grids; ++g) {
@@ -166,6 +168,7 @@ void generate() {
           state ^= state << 13, state ^= state >> 7, state ^= state << 17;
           x = (static_cast<double>(state >> 11) * 0x1.0p-53 - 0.5) * 2e-2;
         }
+        v[0] *= 1e-2, v[1] *= 1e-2;  // in-plane motion small: modes of the grillage
         w.grid(g, v);
       }
     }
@@ -209,6 +212,46 @@ void BM_ReadNastran(benchmark::State& state) {
   state.counters["modes"] = static_cast<double>(modes);
 }
 BENCHMARK(BM_ReadNastran)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(3);
+
+// The whole import (import::importFe): rigid modes replaced, sign rule, orthogonality
+// checks, and the reduction to what a run asks for: 3 gears, 2 points, 2 force-summation
+// cuts whose free bodies hold half the grids each (every mass grid's shape is used).
+void BM_ImportNastran(benchmark::State& state) {
+  namespace st = taxidyn::structure;
+  st::ModelRequest req;
+  req.gear_nodes = {0, g_grids / 2, g_grids - 1};
+  for (int k : {10, g_grids / 3}) {
+    st::PointParams p;
+    p.name = "p" + std::to_string(k);
+    p.node = k;
+    p.quantities = {st::PointQuantity::Displacement, st::PointQuantity::Acceleration};
+    req.points.push_back(p);
+  }
+  for (st::CutLoad load : {st::CutLoad::Shear, st::CutLoad::Moment}) {
+    st::CutParams c;
+    c.name = load == st::CutLoad::Shear ? "V" : "M";
+    c.node = g_grids / 2;
+    c.load = load;
+    for (int k = g_grids / 2 + 1; k < g_grids; ++k) c.grids.push_back(k);
+    req.cuts.push_back(c);
+  }
+  req.recovery = {st::Recovery::ForceSummation};
+  taxidyn::import::ImportReport rep;
+  for (auto _ : state) {
+    taxidyn::import::FeImportParams p;
+    p.file = g_punch;
+    p.gravity = 386.088;
+    const st::ModalModel m = taxidyn::import::importFe(
+        [&](st::fe::ImportSink& s) { taxidyn::import::readNastran({g_punch, g_bulk}, s); }, p, {}, req, &rep);
+    benchmark::DoNotOptimize(m.map_a.data());
+  }
+  const double bytes = static_cast<double>(g_punch_bytes) * static_cast<double>(state.iterations());
+  state.SetBytesProcessed(static_cast<std::int64_t>(bytes));
+  state.counters["MB_per_s"] = benchmark::Counter(bytes * 1e-6, benchmark::Counter::kIsRate);
+  state.counters["peak_rss_MB"] = peakRssMB();
+  state.counters["modes"] = static_cast<double>(rep.flexible_kept + 3);
+}
+BENCHMARK(BM_ImportNastran)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(3);
 
 void BM_RawRead(benchmark::State& state) {
   std::vector<char> buf(std::size_t{1} << 20);
