@@ -97,6 +97,8 @@ ModalFile readModalHeader(const std::string& path) {
   f.path = path;
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw ConfigError(path, "", "cannot read: it is a directory; expected a modal model (TOML)");
+  if (!fs::exists(path, ec))
+    throw ConfigError(path, "", "cannot read: no such file; expected a modal model's TOML header (taxidyn modes --save)");
   toml::table t;
   try {
     t = toml::parse_file(path);

@@ -32,7 +32,9 @@ import::FeImportParams feParams(const config::RunConfig& cfg) {
 }
 
 // The producer of an imported structure: a neutral file, or an FE solver's files.
-structure::ModalModel importedModel(const config::RunConfig& cfg, std::shared_ptr<const structure::GridModel>& grids) {
+// `note`: how the import went, for the log once the model is known to be good.
+structure::ModalModel importedModel(const config::RunConfig& cfg, std::shared_ptr<const structure::GridModel>& grids,
+                                    std::string& note) {
   const config::ImportParams& ip = cfg.imported;
   if (cfg.structure_type == config::StructureType::Modal) {
     import::ModalFile f = import::readModalHeader(ip.file);
@@ -53,7 +55,7 @@ structure::ModalModel importedModel(const config::RunConfig& cfg, std::shared_pt
   for (const auto& n : cfg.stick.nodes) names.push_back(n.name);
   import::FeImporter imp(feParams(cfg), names, cfg.request());
   import::importWith(read, imp);
-  spdlog::info("{}: {}", ip.file, imp.report().text());
+  note = ip.file + ": " + imp.report().text();
   grids = std::make_shared<structure::GridModel>(imp.grids());
   return imp.model();
 }
@@ -62,9 +64,10 @@ structure::ModalModel importedModel(const config::RunConfig& cfg, std::shared_pt
 
 Model buildModel(const config::RunConfig& cfg) {
   Model m{cfg, {}, {}, {}, {}};
+  std::string note;
   try {
     if (cfg.importedStructure()) {
-      m.modes = importedModel(cfg, m.grids);
+      m.modes = importedModel(cfg, m.grids, note);
     } else {
       // The producer: the stick model (a beam is one), its modes, the run's rows and maps.
       const structure::StickModel stick(cfg.stick);
@@ -94,6 +97,7 @@ Model buildModel(const config::RunConfig& cfg) {
     if (!e.file().empty()) throw;
     throw ConfigError(cfg.file, e.key(), e.detail());
   }
+  if (!note.empty()) spdlog::info("{}", note);
   return m;
 }
 

@@ -211,6 +211,13 @@ ModalModel GridReduction::finish(const std::vector<ModeKind>& kind, const Eigen:
                             "mode-displacement (md) recovery needs the modal loads of this cut from the FE solver "
                             "(section forces at grid " + g_.grids[cut.node].name +
                                 "); expected a model that has them, or output.recovery = [\"fs\"]");
+        // A solver's nodal section force averages the elements meeting at the grid: where
+        // a gear acts, that is neither side of the shear's jump.
+        if (cut.load == CutLoad::Shear && gear_of_grid_[cut.node] >= 0)
+          throw ConfigError("", key_ + "." + cut.name,
+                            "md shear at grid " + g_.grids[cut.node].name +
+                                ", where a gear acts: the solver's nodal section force there averages the two sides "
+                                "of the gear load's jump; expected fs recovery, or the cut at a neighbouring grid");
         // The FE section force's shear is dM/dξ along the axis: the force on the free
         // body behind the cut, and its negative on the one beyond.
         const double s = cut.load == CutLoad::Shear && cut.beyond ? -1.0 : 1.0;

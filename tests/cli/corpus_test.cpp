@@ -140,10 +140,11 @@ TEST(Corpus, ManifestHasAtLeastFortyCasesAndListsEveryConfigAndProfile) {
 
 TEST(Corpus, TheBaseConfigsAreValid) {
   // Each case is an edit of valid/base.toml (the stick cases of valid/stick.toml, their
-  // CSV tables of valid/stick-tables.toml's): it must fail for that edit alone.
+  // CSV tables of valid/stick-tables.toml's, the import cases of valid/ccx.toml): it
+  // must fail for that edit alone.
   const fs::path scratch = fs::path(::testing::TempDir()) / "taxidyn_corpus_valid";
   fs::create_directories(scratch);
-  for (const char* name : {"base.toml", "table.toml", "stick.toml", "stick-tables.toml"}) {
+  for (const char* name : {"base.toml", "table.toml", "stick.toml", "stick-tables.toml", "ccx.toml"}) {
     const Result r = runTaxidyn(scratch, "check -q '" + (kCorpus / "valid" / name).string() + "'");
     EXPECT_EQ(r.status, 0) << name << ": " << r.err;
     EXPECT_EQ(r.err, "") << name;

@@ -45,14 +45,17 @@ double continuumShape(int n, double x, double L, double mbar) {
 }
 
 // The reference config with its structure replaced by `structure` (TOML) and two of
-// its cuts made on grids (the free body the grids aft of x = 300, fore of x = 800), by
-// force summation.
-std::string importedReference(const std::string& structure) {
+// its cuts made on grids (the free body the grids aft of x = 300, fore of x = 800): md
+// from ccx's modal section forces there, fs from the grids' lumped masses.
+std::string importedReference(const std::string& structure, bool md) {
   std::string text = withoutStructure(slurp(taxidyn::testing::referenceConfigPath()));
-  text = replaced(text, "recovery = [\"md\", \"fs\"]", "recovery = [\"fs\"]");
-  return text + "\n[structure]\n" + structure +
-         "\n[cut.M4_aft]\nx = 300.0\naxis = \"x\"\nfree_body = \"beyond\"\nload = \"moment\"\n"
-         "\n[cut.V9_fore]\nx = 800.0\naxis = \"x\"\nfree_body = \"behind\"\nload = \"shear\"\n";
+  if (!md) text = replaced(text, "recovery = [\"md\", \"fs\"]", "recovery = [\"fs\"]");
+  text += "\n[structure]\n" + structure +
+          "\n[cut.M4_aft]\nx = 300.0\naxis = \"x\"\nfree_body = \"beyond\"\nload = \"moment\"\n"
+          "\n[cut.V5_aft]\nx = 400.0\naxis = \"x\"\nfree_body = \"beyond\"\nload = \"shear\"\n";
+  // md shear at the gear grid is refused (the nodal section force averages the jump).
+  if (!md) text += "\n[cut.V9_fore]\nx = 800.0\naxis = \"x\"\nfree_body = \"behind\"\nload = \"shear\"\n";
+  return text;
 }
 
 class CalculixBeam240 : public ::testing::Test {
@@ -65,8 +68,9 @@ class CalculixBeam240 : public ::testing::Test {
     fs::create_directories(*dir_);
     taxidyn::testing::writeBeamDeck(*dir_ / "beam.inp", 240, 24);
     ok_ = taxidyn::testing::runCcx(*dir_, "beam");
-    writeText(*dir_ / "ccx.toml", importedReference("type = \"calculix\"\nfrd = \"beam.frd\"\ndat = \"beam.dat\"\n"
-                                                    "inp = \"beam.inp\"\ndamping = 0.02\n"));
+    const std::string structure = "type = \"calculix\"\nfrd = \"beam.frd\"\ndat = \"beam.dat\"\ninp = \"beam.inp\"\ndamping = 0.02\n";
+    writeText(*dir_ / "ccx.toml", importedReference(structure, false));
+    writeText(*dir_ / "ccx_md.toml", importedReference(structure, true));
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
@@ -148,8 +152,45 @@ TEST_F(CalculixBeam240, RunAgreesWithTaxidynsOwn240ElementBeam) {
   EXPECT_LT(m4, 2e-4);
   EXPECT_NEAR(v9_static, -5.0 * kMbar * 386.088 / 6, 1e-6 * 5.0 * kMbar * 386.088);
   EXPECT_LT(v9_dyn, 6e-3);
+  // Mode displacement from ccx's section forces (nodal values of its B32R elements)
+  // against the Hermite elements' k_e·u_e.
   std::printf("ccx beam against taxidyn's 240-element beam: strut forces %.2e, M4_aft.fs %.2e, V9_fore.fs %.2e "
               "(static %.4g lbf; dynamic %.2e) of range\n", strut, m4, v9, v9_static, v9_dyn);
+  const auto md = taxidyn::testing::runToMemory(config::loadConfig((*dir_ / "ccx_md.toml").string()));
+  const double m4_md = relativeDifference(md, own, "M4_aft.md");
+  std::printf("md: M4_aft %.2e of range\n", m4_md);
+  EXPECT_LT(m4_md, 1e-3);
+}
+
+// The modal loads md is made of, per mode, against the continuum beam: ccx's section
+// forces at the grid, M = EI·φ″(300) and, on the free body beyond x = 400, V = −EI·φ‴.
+// (taxidyn's own Hermite beam has the shear constant over each element: its md shear
+// at x = 400 is 1 % to 25 % off in modes 1 to 12 with 240 elements, so the run's V5_aft.md
+// is compared with the continuum here, not with it.)
+TEST_F(CalculixBeam240, ModalSectionForcesMatchTheContinuum) {
+  const run::Model m = run::buildModel(config::loadConfig((*dir_ / "ccx_md.toml").string()));
+  const structure::ModalModel& mm = m.modes;
+  int cm = -1, cv = -1;
+  for (int c = 0; c < mm.channels(); ++c) {
+    if (mm.channel_names[c] == "M4_aft.md") cm = c;
+    if (mm.channel_names[c] == "V5_aft.md") cv = c;
+  }
+  ASSERT_GE(cm, 0);
+  ASSERT_GE(cv, 0);
+  for (int n = 1; n <= 8; ++n) {
+    const double b = betaL(n), k = b / kL, norm = std::sqrt(kMbar * kL);
+    const double sigma = (std::cosh(b) - std::cos(b)) / (std::sinh(b) - std::sin(b));
+    auto d2 = [&](double x) { return k * k * (std::cosh(k * x) - std::cos(k * x) - sigma * (std::sinh(k * x) - std::sin(k * x))); };
+    auto d3 = [&](double x) { return k * k * k * (std::sinh(k * x) + std::sin(k * x) - sigma * (std::cosh(k * x) - std::cos(k * x))); };
+    // The largest |EI·φ″| and |EI·φ‴| along the beam, for the tolerance.
+    double mmax = 0, vmax = 0;
+    for (int i = 0; i <= 1200; ++i) {
+      mmax = std::max(mmax, std::abs(kEI * d2(i * 1.0) / norm));
+      vmax = std::max(vmax, std::abs(kEI * d3(i * 1.0) / norm));
+    }
+    EXPECT_NEAR(mm.map_q(cm, 1 + n), kEI * d2(300.0) / norm, 1e-3 * mmax) << "mode " << n;
+    EXPECT_NEAR(mm.map_q(cv, 1 + n), -kEI * d3(400.0) / norm, 1e-3 * vmax) << "mode " << n;
+  }
 }
 
 }  // namespace
