@@ -4,14 +4,14 @@
 # the grown corpus and any crash, leak or timeout input stay in $FUZZ_WORK/<target>/
 # (default BUILD_DIR/fuzz-work), so a later run goes on from there.
 # Exits non-zero on the first finding.
-#   fuzz/run.sh [BUILD_DIR] [SECONDS] [TARGET...]     TARGET: config, profile (default both)
+#   fuzz/run.sh [BUILD_DIR] [SECONDS] [TARGET...]     TARGET: config, profile, frd, punch, bulk (default all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 dir=${1:-build-fuzz}
 seconds=${2:-20}
 shift $(( $# > 2 ? 2 : $# ))
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(config profile)
+[ ${#targets[@]} -gt 0 ] || targets=(config profile frd punch bulk)
 
 for t in "${targets[@]}"; do
   bin="$dir/fuzz/fuzz_$t"
