@@ -36,6 +36,7 @@ find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)  # the binary modal format's JSON sidecar
 find_package(Threads REQUIRED)
 
 # A static executable starts in a third of the time of one that loads eight shared
@@ -97,7 +98,7 @@ taxidyn_stage(timehist taxidyn_statics taxidyn_structure taxidyn_gear taxidyn_ru
 taxidyn_stage(stream taxidyn_common)
 taxidyn_stage(synth taxidyn_stream taxidyn_fftw3)
 # Readers of the FE solvers' files (CalculiX, Nastran) and of the neutral modal format.
-taxidyn_stage(import taxidyn_structure taxidyn_toml)
+taxidyn_stage(import taxidyn_structure taxidyn_toml nlohmann_json::nlohmann_json)
 taxidyn_stage(config taxidyn_structure taxidyn_gear taxidyn_runway taxidyn_loads taxidyn_import taxidyn_toml)
 taxidyn_stage(run taxidyn_config taxidyn_import taxidyn_statics taxidyn_timehist taxidyn_synth taxidyn_loads taxidyn_stream)
 

@@ -316,7 +316,8 @@ int main(int argc, char** argv) {
   Options o;
   auto addCommon = [&](CLI::App* c) {
     c->add_option("config", o.config, "TOML config file")->required();
-    c->add_option("--set", o.sets, "override a scalar key: KEY=VALUE (dotted path)");
+    // One value per --set (repeatable), so a config after it is not taken for another.
+    c->add_option("--set", o.sets, "override a scalar key: KEY=VALUE (dotted path)")->allow_extra_args(false);
     c->add_flag("-q,--quiet", o.quiet, "no progress and no info logs");
   };
   CLI::App* run = app.add_subcommand("run", "run the analysis and stream the load history as CSV");

@@ -164,3 +164,14 @@ TEST(Cli, FftBackendGivesTheSameBytesInEveryProcess) {
     EXPECT_TRUE(r.out == first) << "process " << k << " differs from the first";
   }
 }
+
+// Each --set takes one value, so the config may come after them: the override applies
+// (a negative duration refused, naming its key) and the config is the config.
+TEST(Cli, SetOverridesMayComeBeforeTheConfig) {
+  const Result ok = cli("modes -q --set analysis.th_modes=9 --set analysis.fd_modes=10 '" + reference() + "'");
+  EXPECT_EQ(ok.status, 0) << ok.err;
+  EXPECT_EQ(lines(ok.out), 27);
+  const Result bad = cli("check -q --set motion.duration=-1.0 '" + reference() + "'");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.err.find("motion.duration"), std::string::npos) << bad.err;
+}

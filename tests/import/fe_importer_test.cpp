@@ -227,6 +227,17 @@ TEST(FeImporter, ANastranConfigRuns) {
                                                      (dir / "n.toml").string() + "'");
   EXPECT_EQ(run.status, 0) << run.err;
   EXPECT_EQ(taxidyn::testing::lines(taxidyn::testing::slurp(dir / "o.csv")), 252);
+  // The imported model saved (binary) and run from: byte for byte the same.
+  const std::string sets = "--set analysis.th_modes=4 --set analysis.fd_modes=4 --set motion.duration=0.5 ";
+  const auto save = taxidyn::testing::runTaxidyn(dir, "modes -q '" + (dir / "n.toml").string() + "' " + sets +
+                                                      "--save '" + (dir / "saved.f64").string() + "'");
+  ASSERT_EQ(save.status, 0) << save.err;
+  taxidyn::testing::writeText(dir / "s.toml", taxidyn::testing::withoutStructure(cfg) +
+                                                  "\n[structure]\ntype = \"modal\"\nfile = \"saved.f64\"\n");
+  const auto again = taxidyn::testing::runTaxidyn(dir, "run -q " + sets + "-o '" + (dir / "s.csv").string() + "' '" +
+                                                       (dir / "s.toml").string() + "'");
+  ASSERT_EQ(again.status, 0) << again.err;
+  EXPECT_TRUE(taxidyn::testing::slurp(dir / "o.csv") == taxidyn::testing::slurp(dir / "s.csv"));
 }
 
 }  // namespace

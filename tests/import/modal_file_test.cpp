@@ -3,7 +3,10 @@
 // keep the statics the lumped masses must keep; bad files are refused with file and line.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
+#include <limits>
+#include <tuple>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -25,21 +28,22 @@ std::string sourceFile(const std::string& rel) { return (fs::path(TAXIDYN_SOURCE
 // Saves the model of `config` in `dir` and writes a config running from it with `extra`
 // TOML appended; returns that config's path.
 fs::path modalTwin(const fs::path& dir, const std::string& config, const std::string& extra = "",
-                   const std::string& sets = "") {
-  const auto r = runTaxidyn(dir, "modes -q '" + config + "' " + sets + " --save '" + (dir / "model.toml").string() + "'");
+                   const std::string& sets = "", const std::string& model = "model.toml") {
+  const auto r = runTaxidyn(dir, "modes -q '" + config + "' " + sets + " --save '" + (dir / model).string() + "'");
   EXPECT_EQ(r.status, 0) << r.err;
   const fs::path twin = dir / "twin.toml";
-  write(twin, withoutStructure(slurp(config)) + "\n[structure]\ntype = \"modal\"\nfile = \"model.toml\"\n" + extra);
+  write(twin, withoutStructure(slurp(config)) + "\n[structure]\ntype = \"modal\"\nfile = \"" + model + "\"\n" + extra);
   return twin;
 }
 
-class SaveRoundTrip : public ::testing::TestWithParam<const char*> {};
+// The configs, each saved as text (model.toml) and as the binary twin (model.f64).
+class SaveRoundTrip : public ::testing::TestWithParam<std::tuple<const char*, const char*>> {};
 
 TEST_P(SaveRoundTrip, RunFromTheSavedModelIsByteIdentical) {
   const fs::path dir = scratchDir("modal_");
-  const std::string config = sourceFile(std::string("configs/") + GetParam());
+  const std::string config = sourceFile(std::string("configs/") + std::get<0>(GetParam()));
   const std::string sets = "--set motion.duration=0.6";
-  const fs::path twin = modalTwin(dir, config, "", sets);
+  const fs::path twin = modalTwin(dir, config, "", sets, std::get<1>(GetParam()));
   const auto a = runTaxidyn(dir, "run -q '" + config + "' " + sets + " -o '" + (dir / "a.csv").string() + "'");
   const auto b = runTaxidyn(dir, "run -q '" + twin.string() + "' " + sets + " -o '" + (dir / "b.csv").string() + "'");
   ASSERT_EQ(a.status, 0) << a.err;
@@ -55,7 +59,34 @@ TEST_P(SaveRoundTrip, RunFromTheSavedModelIsByteIdentical) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Configs, SaveRoundTrip,
-                         ::testing::Values("reference-beam-am2.toml", "stick-demo.toml", "three-gear-beam.toml"));
+                         ::testing::Combine(::testing::Values("reference-beam-am2.toml", "stick-demo.toml",
+                                                              "three-gear-beam.toml"),
+                                            ::testing::Values("model.toml", "model.f64")));
+
+// The binary twin's data is checked against its sidecar: size, finite values.
+TEST(SavedModelBadInput, BinaryDataIsCheckedAgainstItsSidecar) {
+  const fs::path dir = scratchDir("modal_");
+  const fs::path twin = modalTwin(dir, sourceFile("configs/reference-beam-am2.toml"), "", "", "model.f64");
+  const std::string data = slurp(dir / "model.f64");
+  write(dir / "model.f64", data.substr(0, data.size() - 8));
+  auto r = runTaxidyn(dir, "check '" + twin.string() + "'");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("model.f64: has " + std::to_string(data.size() - 8) + " bytes; expected " +
+                       std::to_string(data.size())), std::string::npos) << r.err;
+  std::string nan = data;
+  const double q = std::numeric_limits<double>::quiet_NaN();
+  std::memcpy(nan.data() + 8 * (4 * 3), &q, 8);  // mode 4's omega
+  write(dir / "model.f64", nan);
+  r = runTaxidyn(dir, "check '" + twin.string() + "'");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("block modes row 3 column 0 is not finite"), std::string::npos) << r.err;
+  write(dir / "model.f64", data);
+  write(dir / "model.f64.json", slurp(dir / "model.f64.json").substr(0, 100));
+  r = runTaxidyn(dir, "check '" + twin.string() + "'");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("model.f64.json: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("expected JSON"), std::string::npos) << r.err;
+}
 
 // Static value of a channel in `taxidyn static` output (the run's column).
 double staticValue(const std::string& out, const std::string& name) {

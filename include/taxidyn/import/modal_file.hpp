@@ -21,7 +21,17 @@ struct ModalFile {
   double gravity = 0, weight = 0;
   int modes = 0;
   std::vector<std::string> gears;   // grids of the gears the saved channels' gear terms belong to
-  std::string modes_csv, grids_csv, shapes_csv, channels_csv;
+  std::string modes_csv, grids_csv, shapes_csv, channels_csv;  // text form
+  // The binary twin: FILE.f64 (float64 blocks) and FILE.f64.json (this header).
+  bool binary = false;
+  std::string data;                 // the .f64 file
+  struct Block {
+    std::string name;
+    long offset = 0, rows = 0, cols = 0;  // offset in doubles
+  };
+  std::vector<Block> blocks;        // modes, grids, shapes, map_q, map_v, map_a, map_f, map_c
+  std::vector<std::string> kind_names, shape_grids, channel_names, channel_units;
+  bool slopes = true;               // shapes has w, a, b rows per grid (else w only)
   structure::GridModel grids;       // names, positions, lumped masses; symmetric
 };
 ModalFile readModalHeader(const std::string& path);
@@ -42,7 +52,8 @@ struct ModalSave {
   std::string source;
 };
 // Writes FILE (the TOML header) and FILE's stem + .modes.csv, .grids.csv, .shapes.csv,
-// .channels.csv beside it, each completely or not at all (temporary, then renamed).
+// .channels.csv beside it, each completely or not at all (temporary, then renamed); a
+// FILE ending in .f64 is the binary twin: FILE (float64 blocks) and FILE.json.
 void writeModalFile(const std::string& path, const ModalSave& s);
 
 }  // namespace taxidyn::import
