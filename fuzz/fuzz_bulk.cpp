@@ -15,33 +15,21 @@
 #include <string_view>
 #include <unordered_set>
 
+#include "fuzz_support.hpp"
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/import/nastran.hpp"
 
 namespace {
 
 namespace fe = taxidyn::structure::fe;
+using fuzz_support::finding;
+using fuzz_support::printable;
 
-// The scratch directory: in /dev/shm (memory) when there is one, else the temp directory.
-std::filesystem::path scratch(const std::string& name) {
-  std::error_code ec;
-  const std::filesystem::path dir = std::filesystem::is_directory("/dev/shm", ec)
-                                        ? std::filesystem::path("/dev/shm")
-                                        : std::filesystem::temp_directory_path();
-  return dir / ("taxidyn-fuzz-bulk-" + std::to_string(::getpid()) + "-" + name);
-}
-
-[[noreturn]] void finding(const char* what) {
-  std::fprintf(stderr, "finding: %s\n", what);
-  std::abort();
-}
-
+std::filesystem::path scratch(const std::string& name) { return fuzz_support::scratch("bulk", name); }
 void writeFile(const std::string& path, const void* data, std::size_t size) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) finding("cannot write a scratch file");
-  if (size && std::fwrite(data, 1, size, f) != size) finding("short write to a scratch file");
-  std::fclose(f);
+  fuzz_support::writeFile(path, std::string_view(static_cast<const char*>(data), size));
 }
+
 
 // The punch file every input is read with, written once.
 const std::string& punchPath() {
@@ -61,13 +49,6 @@ const std::string& punchPath() {
   return path;
 }
 
-bool printable(std::string_view s) {
-  for (const char ch : s) {
-    const auto u = static_cast<unsigned char>(ch);
-    if (u < 0x20 || u == 0x7f) return false;
-  }
-  return true;
-}
 
 class CheckingSink : public fe::ImportSink {
  public:

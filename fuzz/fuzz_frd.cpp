@@ -16,6 +16,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "fuzz_support.hpp"
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/import/calculix.hpp"
 
@@ -23,25 +24,10 @@ namespace {
 
 namespace fe = taxidyn::structure::fe;
 
-[[noreturn]] void finding(const char* what) {
-  std::fprintf(stderr, "finding: %s\n", what);
-  std::abort();
-}
+using fuzz_support::finding;
 
-// The scratch files: in /dev/shm (memory) when there is one, else the temp directory.
-std::string scratchPath(const char* ext) {
-  std::error_code ec;
-  const std::filesystem::path dir = std::filesystem::is_directory("/dev/shm", ec) ? std::filesystem::path("/dev/shm")
-                                                                                   : std::filesystem::temp_directory_path();
-  return (dir / ("taxidyn-fuzz-frd-" + std::to_string(::getpid()) + ext)).string();
-}
-
-void write(const std::string& path, std::string_view data) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) finding("cannot write a scratch file");
-  if (!data.empty() && std::fwrite(data.data(), 1, data.size(), f) != data.size()) finding("short write");
-  std::fclose(f);
-}
+std::string scratchPath(const char* ext) { return fuzz_support::scratch("frd", ext).string(); }
+void write(const std::string& path, std::string_view data) { fuzz_support::writeFile(path, data); }
 
 bool finite(double v) { return std::isfinite(v); }
 

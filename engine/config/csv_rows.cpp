@@ -15,7 +15,7 @@ namespace taxidyn::config {
 
 namespace {
 
-constexpr std::string_view kBlanks = " \t\r\f\v";
+constexpr std::string_view kBlanks = kLineBlanks;
 
 std::vector<std::string_view> split(std::string_view line) {
   std::vector<std::string_view> out;

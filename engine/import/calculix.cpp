@@ -30,7 +30,7 @@ using structure::fe::ImportSink;
 using structure::fe::Mesh;
 using structure::fe::PointMass;
 
-constexpr std::string_view kBlanks = " \t\r\f\v";
+constexpr std::string_view kBlanks = kLineBlanks;
 
 std::string lineKey(long n) { return "line " + std::to_string(n); }
 

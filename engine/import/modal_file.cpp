@@ -23,7 +23,7 @@ using structure::ModeKind;
 
 namespace {
 
-constexpr std::string_view kBlanks = " \t\r\f\v";
+constexpr std::string_view kBlanks = kLineBlanks;
 constexpr const char* kFormat = "taxidyn-modal";
 
 // Lines of a CSV table with their numbers; '#' lines and blank lines skipped.

@@ -30,7 +30,7 @@ using structure::fe::ImportSink;
 using structure::fe::Mesh;
 using structure::fe::PointMass;
 
-constexpr std::string_view kBlanks = " \t\r\f\v";
+constexpr std::string_view kBlanks = kLineBlanks;
 constexpr const char* kPunchWhat = "a SOL 103 punch file of real eigenvectors (DISPLACEMENT(PUNCH))";
 constexpr const char* kBulkWhat = "a Nastran bulk data file with GRID cards";
 // Largest magnitude of a bulk data real, as for the config's reals: sums of m·x² stay finite.

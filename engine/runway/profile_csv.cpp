@@ -18,9 +18,7 @@ namespace {
 
 constexpr const char* kColumns = "two comma-separated columns distance,elevation";
 
-// What trim removes around a line and its fields: ASCII white space but the newline
-// (CR from files written on Windows, FF, VT).
-constexpr std::string_view kBlanks = " \t\r\f\v";
+constexpr std::string_view kBlanks = kLineBlanks;
 
 // Largest magnitude accepted, as for the config's real keys: larger values overflow
 // downstream (slopes times speed and tire damping).

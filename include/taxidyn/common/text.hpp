@@ -7,6 +7,10 @@
 
 namespace taxidyn {
 
+// What trim removes around a line of a text file and its fields: ASCII white space but
+// the newline (CR from files written on Windows, FF, VT).
+inline constexpr std::string_view kLineBlanks = " \t\r\f\v";
+
 // `s` without its leading and trailing characters that are in `blanks`; empty when it
 // has no other character. A view into `s`: nothing is copied.
 std::string_view trim(std::string_view s, std::string_view blanks);
