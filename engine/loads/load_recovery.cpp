@@ -74,6 +74,7 @@ LoadRecovery LoadRecovery::restricted(const std::vector<int>& keep,
 void LoadRecovery::apply(const stream::Chunk& modal, const stream::Chunk& forces,
                          stream::Chunk& out, int col0, int every) const {
   const int nc = channels();
+  if (nc == 0) return;  // a run of gear channels only: no column col0 to address
   const int ng = static_cast<int>(af_.cols());
   // One matrix-vector product per sample: y = c + [A_q A_v A_a]·[q; q̇; q̈] + A_f·F,
   // a block of channels at a time in registers, each summed in input order.
