@@ -11,6 +11,7 @@
 #include <iostream>
 #include <memory>
 
+#include "taxidyn/common/atomic_file.hpp"
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
 #include "taxidyn/config/config.hpp"
@@ -78,23 +79,6 @@ class ProgressBar {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
   std::chrono::steady_clock::time_point last_{};
 };
-
-void writeTextFile(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f << text;
-    f.close();
-    if (!f) {
-      std::remove(tmp.c_str());
-      throw IoError(path + ": write failed");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw IoError(path + ": cannot rename the completed file");
-  }
-}
 
 // How a run ended, for the summary: complete, or why and where it stopped.
 struct Ending {
@@ -205,7 +189,7 @@ int cmdRun(const Options& o) {
   auto finishSummary = [&]() {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     const run::RunStats rs = sim.stats(wall);
-    if (!o.summary.empty()) writeTextFile(o.summary, summary.json(factsJson(cfg, sim, rs, end)));
+    if (!o.summary.empty()) writeFileAtomically(o.summary, {summary.json(factsJson(cfg, sim, rs, end))}, "the summary");
     return rs;
   };
   run::Outcome outcome;

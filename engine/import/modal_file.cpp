@@ -2,7 +2,6 @@
 
 #include <nlohmann/json.hpp>
 #include <toml++/toml.h>
-#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -11,6 +10,7 @@
 #include <memory>
 #include <unordered_map>
 
+#include "taxidyn/common/atomic_file.hpp"
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
 #include "taxidyn/common/text.hpp"
@@ -543,26 +543,12 @@ namespace {
 // A file written completely or not at all: a temporary beside it, renamed at the end.
 class AtomicText {
  public:
-  explicit AtomicText(std::string path) : path_(std::move(path)), tmp_(path_ + ".tmp." + std::to_string(::getpid())) {}
+  explicit AtomicText(std::string path) : path_(std::move(path)) {}
   std::string& text() { return text_; }
-  void commit() {
-    {
-      std::ofstream f(tmp_, std::ios::binary);
-      f << text_;
-      f.close();
-      if (!f) {
-        std::remove(tmp_.c_str());
-        throw IoError(path_ + ": write failed");
-      }
-    }
-    if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
-      std::remove(tmp_.c_str());
-      throw IoError(path_ + ": cannot rename the completed file");
-    }
-  }
+  void commit() { writeFileAtomically(path_, {text_}, "the modal model's table"); }
 
  private:
-  std::string path_, tmp_, text_;
+  std::string path_, text_;
 };
 
 void numbers(std::string& out, const Eigen::Ref<const Eigen::RowVectorXd>& r) {

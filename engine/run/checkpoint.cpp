@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "taxidyn/common/atomic_file.hpp"
 #include "taxidyn/common/error.hpp"
 
 namespace taxidyn::run {
@@ -140,21 +141,9 @@ void writeCheckpoint(const std::string& path, const Checkpoint& cp) {
   head.put<std::uint64_t>(w.bytes().size());
   head.put(fnv1a(w.bytes().data(), w.bytes().size()));
 
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f.write(head.bytes().data(), static_cast<std::streamsize>(head.bytes().size()));
-    f.write(w.bytes().data(), static_cast<std::streamsize>(w.bytes().size()));
-    f.close();
-    if (!f) {
-      std::remove(tmp.c_str());
-      throw IoError(path + ": cannot write the checkpoint");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw IoError(path + ": cannot rename the checkpoint into place: " + std::strerror(errno));
-  }
+  writeFileAtomically(path, {std::string_view(head.bytes().data(), head.bytes().size()),
+                             std::string_view(w.bytes().data(), w.bytes().size())},
+                      "the checkpoint");
 }
 
 Checkpoint readCheckpoint(const std::string& path, std::uint64_t expected_hash) {
