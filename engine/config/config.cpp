@@ -519,6 +519,8 @@ timehist::MotionParams readMotion(TableReader& root) {
   TableReader r = root.table("motion", "a table [motion]");
   timehist::MotionParams m;
   m.speed = r.real("speed", {Sign::Positive, "length/time"});
+  // A takeoff roll (> 0) or a rollout (< 0: the speed falls to 0 and holds there).
+  m.acceleration = r.real("acceleration", {Sign::Any, "length/time^2"}, m.acceleration);
   m.duration = r.real("duration", kPositiveTime);
   m.start = r.real("start", kPosition, m.start);
   r.finish();

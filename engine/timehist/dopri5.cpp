@@ -36,7 +36,7 @@ double TimeHistory::nextBreakTime(double t) const {
   double tb = runway::kNoBreak;
   for (int g = 0; g < gears(); ++g) {
     const double xb = tracks_[g]->nextBreak(gearPosition(g, t));
-    if (xb < runway::kNoBreak) tb = std::min(tb, (xb - x0_[g]) / speed_);
+    if (xb < runway::kNoBreak) tb = std::min(tb, timeAtPosition(g, xb));
   }
   return tb;
 }

@@ -15,7 +15,7 @@ TimeHistory::TimeHistory(const structure::ModalModel& modes,
                          double dt, IntegratorParams ip)
     : p_(modes.modes()),
       gears_(gears),
-      speed_(motion.speed),
+      motion_(motion),
       dt_(dt),
       ip_(ip) {
   const int ng = static_cast<int>(gears.size());
@@ -168,7 +168,7 @@ void TimeHistory::rhsWithStrutForces(int k, const Eigen::VectorXd& x, const doub
     // Tire on the runway piece under the wheel.
     const runway::ProfileSample r = tracks_[g]->evalOnPiece(gearPosition(g, t), x_piece[g]);
     const double delta = delta0_[g] + (r.height - r0_[g]) - zu;
-    const double deltad = r.slope * speed_ - zud;
+    const double deltad = r.slope * motion_.speed(t) - zud;
     const double ft = gear::tireForce(gp, delta, deltad);
     if (!std::isfinite(ft)) {
       throw NumericalError(t, gp.name,
@@ -204,7 +204,7 @@ void TimeHistory::watch(double t, const Eigen::VectorXd& x, Watch* out) const {
     const double xg = gearPosition(g, t);
     const runway::ProfileSample r = tracks_[g]->eval(xg);
     const double delta = delta0_[g] + (r.height - r0_[g]) - zu;
-    const double deltad = r.slope * speed_ - zud;
+    const double deltad = r.slope * motion_.speed(t) - zud;
     const double kd = gp.tire_stiffness * delta;
     out[g] = {s0_[g] + zu - za, std::min(kd, kd + gp.tire_damping * deltad), delta,
               gear::tireForce(gp, delta, deltad)};
@@ -230,10 +230,10 @@ void TimeHistory::detectEvents(double ta, double tb) {
     if (on_a && !on_b) events_.push_back({when(a.contact, b.contact, 0.0), g, EventKind::TireLiftoff, b.delta, -1});
     if (!on_a && on_b) events_.push_back({when(a.contact, b.contact, 0.0), g, EventKind::TireTouchdown, b.tire, -1});
   }
-  // The runway position is linear in time: the crossing of a table's end is exact.
+  // The runway position is X(t) in closed form: the crossing of a table's end is exact.
   for (const TrackEnd& e : track_ends_) {
     if (gearPosition(e.gear, ta) < e.x && e.x <= gearPosition(e.gear, tb))
-      events_.push_back({(e.x - x0_[e.gear]) / speed_, e.gear, EventKind::OffProfile, e.x, e.feature});
+      events_.push_back({timeAtPosition(e.gear, e.x), e.gear, EventKind::OffProfile, e.x, e.feature});
   }
   if (events_.size() > first + 1) sortEvents(first);
 }
@@ -259,7 +259,7 @@ void TimeHistory::processRk4(TimeHistoryState& st, int rows, stream::Chunk& moda
     for (int g = 0; g < ng && ip_.breaks == Breakpoints::Split; ++g) {
       double xb = tracks_[g]->nextBreak(gearPosition(g, a));
       for (; xb < runway::kNoBreak; xb = tracks_[g]->nextBreak(xb)) {
-        const double tb = (xb - x0_[g]) / speed_;
+        const double tb = timeAtPosition(g, xb);
         if (tb >= b - eps) break;
         if (tb > a + eps) breaks_.push_back(tb);
       }

@@ -175,3 +175,66 @@ TEST(TimeHistory, Dopri5MatchesTheRk4ReferenceToItsTolerance) {
   EXPECT_LT(err[2], 1e-4);
   EXPECT_GT(err[0] / err[2], 100);  // the error follows the tolerance
 }
+
+// The motion's closed forms: X(t(x)) = x, V = dX/dt, and a rollout that stops holds.
+TEST(Motion, DistanceSpeedAndTimeAreOneSchedule) {
+  timehist::MotionParams p;
+  p.speed = 200.0;
+  for (double a : {0.0, 150.0, -40.0}) {
+    p.acceleration = a;
+    const timehist::Motion m(p);
+    for (double x : {0.0, 10.0, 300.0, 499.0}) {
+      const double t = m.timeAt(x);
+      EXPECT_NEAR(m.distance(t), x, 1e-12 * std::max(1.0, x)) << "a = " << a;
+      const double h = 1e-5;
+      EXPECT_NEAR((m.distance(t + h) - m.distance(t - h)) / (2 * h), m.speed(t), 1e-6 * p.speed) << "a = " << a;
+    }
+  }
+  // −40 from 200: stops at t = 5 after 500, then holds; 501 is never reached.
+  p.acceleration = -40.0;
+  const timehist::Motion m(p);
+  EXPECT_DOUBLE_EQ(m.speed(5.0), 0.0);
+  EXPECT_DOUBLE_EQ(m.speed(7.0), 0.0);
+  EXPECT_DOUBLE_EQ(m.distance(7.0), 500.0);
+  EXPECT_DOUBLE_EQ(m.timeAt(500.0), 5.0);
+  EXPECT_TRUE(std::isinf(m.timeAt(501.0)));
+}
+
+// A takeoff roll over the mat: the scheme keeps its order when the kinks are crossed on
+// the quadratic X(t) (the step split at the closed-form times).
+TEST(TimeHistory, ObservedOrderWithAnAccelerationIsHigh) {
+  const run::Model m = run::buildModel(taxidyn::testing::referenceConfig({"motion.speed=300.0", "motion.acceleration=150.0"}));
+  const std::vector<double> rates = observedOrders(m, timehist::Breakpoints::Split);
+  for (double r : rates) EXPECT_GT(r, 3.5);
+}
+
+// A step on the runway, reached under acceleration: the nose wheel's tire force stays
+// at its static value until the closed-form time t* = 2x/(V0 + sqrt(V0² + 2ax)) and
+// has jumped at the first sample after it.
+TEST(TimeHistory, AStepIsReachedAtTheClosedFormTimeOfTheSchedule) {
+  config::RunConfig cfg = taxidyn::testing::referenceConfig({"motion.speed=100.0", "motion.acceleration=250.0"});
+  runway::RampParams step;
+  step.start = 400.0;
+  step.height = 0.5;
+  cfg.runway = {runway::NamedFeature{"step", step}};
+  const run::Model m = run::buildModel(cfg);
+  const double v0 = 100.0, a = 250.0, x = 400.0;  // the nose gear starts at 0
+  const double t_star = 2 * x / (v0 + std::sqrt(v0 * v0 + 2 * a * x));
+  const double dt = 0.001;
+  timehist::IntegratorParams ip;
+  ip.scheme = timehist::Scheme::Rk4;
+  const std::vector<double> f = strutForces(m, 8, dt, 2.0, 1, ip);  // strut forces (nose, main) per sample
+  // The tire pushes the strut only through the unsprung mass: watch the nose's strut
+  // force for the first change.
+  long first = -1;
+  for (size_t i = 0; i < f.size() / 2; ++i) {
+    if (std::abs(f[2 * i] - f[0]) > 1e-9 * std::abs(f[0])) {
+      first = static_cast<long>(i);
+      break;
+    }
+  }
+  ASSERT_GT(first, 0);
+  EXPECT_GT(first * dt, t_star);
+  EXPECT_LE(first * dt, t_star + dt + 1e-12);
+  std::printf("step at x = 400 reached at t* = %.6f; first change at t = %.6f\n", t_star, first * dt);
+}

@@ -84,7 +84,9 @@ class TimeHistory {
                RowSelection sel = {});
 
   // Runway position of gear g at time t [length].
-  double gearPosition(int g, double t) const { return x0_[g] + speed_ * t; }
+  double gearPosition(int g, double t) const { return x0_[g] + motion_.distance(t); }
+  // When gear g's wheel reaches runway position x (+inf: never).
+  double timeAtPosition(int g, double x) const { return motion_.timeAt(x - x0_[g]); }
   // Counters: right-hand-side evaluations and steps split at breakpoints.
   long rhsEvaluations() const { return rhs_count_; }
   long splitSteps() const { return split_count_; }
@@ -153,7 +155,7 @@ class TimeHistory {
   int p_;
   std::vector<gear::GearParams> gears_;
   std::vector<const runway::Profile*> tracks_;  // per gear
-  double speed_;
+  Motion motion_;
   double dt_;
   IntegratorParams ip_;
   std::vector<double> x0_;       // gear runway positions at t = 0 [length]
