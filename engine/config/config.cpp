@@ -518,10 +518,35 @@ std::vector<runway::NamedFeature> readRunway(TableReader& root, const fs::path& 
 timehist::MotionParams readMotion(TableReader& root) {
   TableReader r = root.table("motion", "a table [motion]");
   timehist::MotionParams m;
-  m.speed = r.real("speed", {Sign::Positive, "length/time"});
-  // A takeoff roll (> 0) or a rollout (< 0: the speed falls to 0 and holds there).
-  m.acceleration = r.real("acceleration", {Sign::Any, "length/time^2"}, m.acceleration);
+  const bool scheduled = r.has("schedule_time") || r.has("schedule_speed");
+  if (scheduled) {
+    // A speed schedule: V at times, linear between them.
+    if (r.has("speed")) r.fail("speed", "both speed and a schedule", "one of them (the schedule gives V(0))");
+    if (r.has("acceleration")) r.fail("acceleration", "both acceleration and a schedule", "one of them");
+    m.schedule_time = r.reals("schedule_time", {Sign::NonNegative, "time"});
+    m.schedule_speed = r.reals("schedule_speed", {Sign::NonNegative, "length/time"});
+    if (m.schedule_time.size() < 2) r.fail("schedule_time", std::to_string(m.schedule_time.size()) + " times", "at least 2, from 0");
+    if (m.schedule_speed.size() != m.schedule_time.size())
+      r.fail("schedule_speed", std::to_string(m.schedule_speed.size()) + " speeds",
+             std::to_string(m.schedule_time.size()) + ", one per schedule_time");
+    if (m.schedule_time[0] != 0.0) r.failItem("schedule_time", 0, shortest(m.schedule_time[0]), "0 (the schedule starts at t = 0)");
+    for (size_t i = 1; i < m.schedule_time.size(); ++i) {
+      if (!(m.schedule_time[i] > m.schedule_time[i - 1]))
+        r.failItem("schedule_time", i, shortest(m.schedule_time[i]),
+               "a time after schedule_time[" + std::to_string(i - 1) + "] = " + shortest(m.schedule_time[i - 1]));
+    }
+    if (!(m.schedule_speed[0] > 0) && !(m.schedule_speed[1] > 0))
+      r.fail("schedule_speed", "a start at rest that stays at rest", "a schedule that moves from t = 0");
+    m.speed = m.schedule_speed[0];
+  } else {
+    m.speed = r.real("speed", {Sign::Positive, "length/time"});
+    // A takeoff roll (> 0) or a rollout (< 0: the speed falls to 0 and holds there).
+    m.acceleration = r.real("acceleration", {Sign::Any, "length/time^2"}, m.acceleration);
+  }
   m.duration = r.real("duration", kPositiveTime);
+  if (scheduled && m.schedule_time.back() < m.duration)
+    r.fail("schedule_time", "a last time of " + shortest(m.schedule_time.back()),
+           "a schedule that covers the run's duration = " + shortest(m.duration) + " [time]");
   m.start = r.real("start", kPosition, m.start);
   r.finish();
   return m;

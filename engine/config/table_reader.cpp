@@ -213,6 +213,10 @@ void TableReader::fail(std::string_view key, std::string_view got, std::string_v
   raise(key_path, "got " + std::string(got) + "; expected " + std::string(expected));
 }
 
+void TableReader::failItem(std::string_view key, std::size_t i, std::string_view got, std::string_view expected) const {
+  raise(joinKey(path_, key) + "[" + std::to_string(i) + "]", "got " + std::string(got) + "; expected " + std::string(expected));
+}
+
 void TableReader::missing(std::string_view key, std::string_view expected) const {
   // A present key nobody asked for that is one or two edits away is probably this one.
   std::string hint;
@@ -261,6 +265,21 @@ double TableReader::real(std::string_view key, Quantity q) {
 double TableReader::real(std::string_view key, Quantity q, double fallback) {
   const toml::node* n = take(key);
   return n ? checkedReal(key, *n, q) : fallback;
+}
+
+std::vector<double> TableReader::reals(std::string_view key, Quantity q) {
+  const toml::node* n = take(key);
+  if (!n) return {};
+  if (!n->is_array()) wrongType(key, *n, "an array of numbers, each " + signText(q));
+  std::vector<double> out;
+  for (std::size_t i = 0; i < n->as_array()->size(); ++i) {
+    try {
+      out.push_back(checkedReal(key, *n->as_array()->get(i), q));
+    } catch (const ConfigError& e) {
+      throw ConfigError(e.file(), joinKey(path_, key) + "[" + std::to_string(i) + "]", e.detail());
+    }
+  }
+  return out;
 }
 
 int TableReader::checkedInteger(const std::string& key_path, const toml::node& node, int lo, int hi,

@@ -72,6 +72,8 @@ class TableReader {
   std::size_t choice(std::string_view key, const std::vector<std::string_view>& options);
   std::size_t choice(std::string_view key, const std::vector<std::string_view>& options,
                      std::size_t fallback);
+  // An array of numbers, each by the rules of `q` (absent: empty).
+  std::vector<double> reals(std::string_view key, Quantity q);
   // Arrays without repeats: of integers lo..hi, of strings from `options` (as indices).
   std::vector<int> integers(std::string_view key, int lo, int hi, std::string_view what,
                             std::vector<int> fallback);
@@ -90,6 +92,8 @@ class TableReader {
   [[noreturn]] void fail(std::string_view key, std::string_view got, std::string_view expected) const;
   // Throws ConfigError for a missing required key, hinting at a likely misspelling.
   [[noreturn]] void missing(std::string_view key, std::string_view expected) const;
+  // The same for item i of the array at `key` (its path key[i]).
+  [[noreturn]] void failItem(std::string_view key, std::size_t i, std::string_view got, std::string_view expected) const;
   // Rejects every key of the table that no reader call asked for.
   void finish() const;
 

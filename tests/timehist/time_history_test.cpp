@@ -238,3 +238,43 @@ TEST(TimeHistory, AStepIsReachedAtTheClosedFormTimeOfTheSchedule) {
   EXPECT_LE(first * dt, t_star + dt + 1e-12);
   std::printf("step at x = 400 reached at t* = %.6f; first change at t = %.6f\n", t_star, first * dt);
 }
+
+// A speed schedule: linear pieces, X at the knots the trapezoid sums, t(X) its inverse,
+// the last speed held.
+TEST(Motion, AScheduleIsPiecewiseLinearInSpeed) {
+  timehist::MotionParams p;
+  p.schedule_time = {0.0, 2.0, 5.0, 8.0};
+  p.schedule_speed = {100.0, 300.0, 300.0, 0.0};
+  const timehist::Motion m(p);
+  const double knots[] = {0.0, 400.0, 400.0 + 900.0, 400.0 + 900.0 + 450.0};
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(m.distance(p.schedule_time[i]), knots[i], 1e-12 * knots[3]);
+    EXPECT_NEAR(m.speed(p.schedule_time[i]), p.schedule_speed[i], 1e-12 * 300);
+  }
+  for (double x : {50.0, 400.0, 1000.0, 1700.0}) EXPECT_NEAR(m.distance(m.timeAt(x)), x, 1e-9 * x);
+  EXPECT_DOUBLE_EQ(m.distance(20.0), 1750.0);  // at rest after t = 8
+  EXPECT_TRUE(std::isinf(m.timeAt(1751.0)));
+  EXPECT_DOUBLE_EQ(m.timeAt(1750.0), 8.0);
+}
+
+// The same takeoff roll as an acceleration and as a two-knot schedule: the runs agree
+// to round-off (their pieces' accelerations differ in the last bit).
+TEST(TimeHistory, AScheduleOfOnePieceIsTheAcceleration) {
+  const auto a = taxidyn::testing::runToMemory(
+      taxidyn::testing::referenceConfig({"motion.speed=300.0", "motion.acceleration=150.0", "motion.duration=4.0"}));
+  config::RunConfig cfg = taxidyn::testing::referenceConfig({"motion.duration=4.0"});
+  cfg.motion.acceleration = 0;
+  cfg.motion.schedule_time = {0.0, 4.0};
+  cfg.motion.schedule_speed = {300.0, 300.0 + 150.0 * 4.0};
+  const auto b = taxidyn::testing::runToMemory(cfg);
+  ASSERT_EQ(a.rows.size(), b.rows.size());
+  for (size_t c = 1; c < a.rows[0].size(); ++c) {
+    double lo = INFINITY, hi = -INFINITY, d = 0;
+    for (size_t i = 0; i < a.rows.size(); ++i) {
+      lo = std::min(lo, a.rows[i][c]);
+      hi = std::max(hi, a.rows[i][c]);
+      d = std::max(d, std::abs(a.rows[i][c] - b.rows[i][c]));
+    }
+    EXPECT_LE(d, 1e-9 * (hi - lo) + 1e-12) << a.names()[c - 1];
+  }
+}

@@ -15,38 +15,80 @@ namespace taxidyn::timehist {
 struct MotionParams {
   double speed = 528.0;       // V(0), forward speed at t = 0 [length/time]
   double acceleration = 0.0;  // dV/dt until V reaches 0 (then it holds) [length/time²]
+  // Or a schedule: speeds at times (t from 0, increasing; V ≥ 0), linear between them,
+  // the last speed held after the last time. Empty: speed and acceleration.
+  std::vector<double> schedule_time, schedule_speed;
   double duration = 10.0;     // run length [time]
   double start = 0.0;         // runway position of the foremost gear at t = 0 [length]
 };
 
+// V(t) piecewise linear, X(t) = ∫V exact (quadratic on each piece). Constant speed is
+// one piece, X = V·t exactly; a deceleration ends in a piece at V = 0 that holds.
 class Motion {
  public:
-  explicit Motion(const MotionParams& p)
-      : v0_(p.speed),
-        a_(p.acceleration),
-        t_stop_(a_ < 0 ? -v0_ / a_ : std::numeric_limits<double>::infinity()),
-        x_stop_(a_ < 0 ? -0.5 * v0_ * v0_ / a_ : std::numeric_limits<double>::infinity()) {}
+  explicit Motion(const MotionParams& p) {
+    if (!p.schedule_time.empty()) {
+      t_ = p.schedule_time;
+      v_ = p.schedule_speed;
+    } else {
+      t_ = {0.0};
+      v_ = {p.speed};
+      if (p.acceleration != 0.0) {
+        // To V = 0 (a rollout), or on without end (a takeoff roll: one piece).
+        if (p.acceleration < 0) {
+          t_.push_back(-p.speed / p.acceleration);
+          v_.push_back(0.0);
+        }
+        a_.push_back(p.acceleration);
+      }
+    }
+    const size_t n = t_.size();
+    if (a_.empty()) {
+      for (size_t i = 0; i + 1 < n; ++i) a_.push_back((v_[i + 1] - v_[i]) / (t_[i + 1] - t_[i]));
+    }
+    a_.resize(n, 0.0);  // after the last knot: that speed, held
+    if (p.schedule_time.empty() && p.acceleration > 0) a_.back() = p.acceleration;
+    x_.assign(n, 0.0);
+    for (size_t i = 1; i < n; ++i) {
+      const double h = t_[i] - t_[i - 1];
+      x_[i] = x_[i - 1] + v_[i - 1] * h + 0.5 * a_[i - 1] * h * h;
+    }
+  }
 
-  // X(t) = V0·t + a·t²/2 (exactly V0·t at constant speed), held after a stop.
+  // X(t), X(0) = 0.
   double distance(double t) const {
-    if (a_ == 0.0) return v0_ * t;
-    if (t >= t_stop_) return x_stop_;
-    return v0_ * t + 0.5 * a_ * t * t;
+    const size_t i = pieceAt(t);
+    const double tau = t - t_[i];
+    if (a_[i] == 0.0) return x_[i] + v_[i] * tau;
+    return x_[i] + v_[i] * tau + 0.5 * a_[i] * tau * tau;
   }
   double speed(double t) const {
-    if (a_ == 0.0) return v0_;
-    return t >= t_stop_ ? 0.0 : v0_ + a_ * t;
+    const size_t i = pieceAt(t);
+    return v_[i] + a_[i] * (t - t_[i]);
   }
-  // The time X reaches x ≥ 0, +inf if it never does (stopped short of it). The root of
-  // a·t²/2 + V0·t − x in the form without cancellation: 2x / (V0 + sqrt(V0² + 2ax)).
+  // The time X reaches x ≥ 0, +inf if it never does (stopped short of it). On a piece,
+  // the root of a·τ²/2 + V·τ − d without cancellation: 2d / (V + sqrt(V² + 2a·d)).
   double timeAt(double x) const {
-    if (a_ == 0.0) return x / v0_;
-    if (x >= x_stop_) return x == x_stop_ ? t_stop_ : std::numeric_limits<double>::infinity();
-    return 2.0 * x / (v0_ + std::sqrt(v0_ * v0_ + 2.0 * a_ * x));
+    if (!(x > 0)) return v_[0] > 0 ? x / v_[0] : 0.0;  // at or behind the start
+    size_t i = static_cast<size_t>(std::upper_bound(x_.begin(), x_.end(), x) - x_.begin()) - 1;
+    // A piece at rest adds no distance: the time is where the motion arrived at x.
+    while (i > 0 && x_[i - 1] == x) --i;
+    const double d = x - x_[i];
+    if (d == 0.0) return t_[i];
+    const double v = v_[i], a = a_[i];
+    if (a == 0.0) return v > 0 ? t_[i] + d / v : kNever;
+    const double disc = v * v + 2.0 * a * d;
+    if (disc < 0) return kNever;  // decelerating to rest before x (the last piece)
+    return t_[i] + 2.0 * d / (v + std::sqrt(disc));
   }
 
  private:
-  double v0_, a_, t_stop_, x_stop_;
+  static constexpr double kNever = std::numeric_limits<double>::infinity();
+  size_t pieceAt(double t) const {
+    if (t_.size() == 1 || t < t_[1]) return 0;
+    return static_cast<size_t>(std::upper_bound(t_.begin(), t_.end(), t) - t_.begin()) - 1;
+  }
+  std::vector<double> t_, v_, a_, x_;  // per piece: start time, speed, acceleration, distance
 };
 
 // Runway position of each gear at t = 0: the foremost at motion.start, the others
