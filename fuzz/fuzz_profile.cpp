@@ -15,27 +15,19 @@
 #include <string>
 #include <string_view>
 
+#include "fuzz_support.hpp"
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/runway/profile.hpp"
 
 namespace {
 
-// The scratch file: in /dev/shm (memory) when there is one, else the temp directory.
+// The scratch file (in memory when there is /dev/shm).
 const std::string& scratchPath() {
-  static const std::string path = [] {
-    std::error_code ec;
-    const std::filesystem::path dir = std::filesystem::is_directory("/dev/shm", ec)
-                                          ? std::filesystem::path("/dev/shm")
-                                          : std::filesystem::temp_directory_path();
-    return (dir / ("taxidyn-fuzz-profile-" + std::to_string(::getpid()) + ".csv")).string();
-  }();
+  static const std::string path = fuzz_support::scratch("profile", "input.csv").string();
   return path;
 }
 
-[[noreturn]] void finding(const char* what) {
-  std::fprintf(stderr, "finding: %s\n", what);
-  std::abort();
-}
+using fuzz_support::finding;
 
 }  // namespace
 
@@ -70,12 +62,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (breaks != t.x.size()) finding("a table point is not a breakpoint");
   } catch (const taxidyn::ConfigError& e) {
     // Messages are one line of printable text (input bytes are escaped, not echoed raw).
-    for (const char ch : std::string_view(e.what())) {
-      const auto u = static_cast<unsigned char>(ch);
-      if (u < 0x20 || u == 0x7f) {
-        std::fprintf(stderr, "message: %s\n", e.what());
-        finding("ConfigError with a control character");
-      }
+    if (!fuzz_support::printable(e.what())) {
+      std::fprintf(stderr, "message: %s\n", e.what());
+      finding("ConfigError with a control character");
     }
   }
   std::remove(path.c_str());  // leave nothing behind

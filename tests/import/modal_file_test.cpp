@@ -23,7 +23,7 @@ using taxidyn::testing::slurp;
 using taxidyn::testing::withoutStructure;
 const auto write = taxidyn::testing::writeText;
 
-std::string sourceFile(const std::string& rel) { return (fs::path(TAXIDYN_SOURCE_DIR) / rel).string(); }
+using taxidyn::testing::sourceFile;
 
 // Saves the model of `config` in `dir` and writes a config running from it with `extra`
 // TOML appended; returns that config's path.

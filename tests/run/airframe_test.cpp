@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "support/cli_helpers.hpp"
 #include "support/run_helpers.hpp"
 #include "taxidyn/common/error.hpp"
 
@@ -17,7 +18,7 @@ using taxidyn::testing::MemorySink;
 
 namespace {
 
-std::string sourceFile(const std::string& rel) { return std::string(TAXIDYN_SOURCE_DIR) + "/" + rel; }
+using taxidyn::testing::sourceFile;
 
 std::string slurp(const std::string& path) {
   std::ifstream f(path);

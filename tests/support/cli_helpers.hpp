@@ -21,6 +21,9 @@ inline std::string referenceConfigFile() {
   return (std::filesystem::path(TAXIDYN_SOURCE_DIR) / "configs" / "reference-beam-am2.toml").string();
 }
 
+// A file of the source tree by its path relative to the top (a path join, as above).
+inline std::string sourceFile(const std::string& rel) { return (std::filesystem::path(TAXIDYN_SOURCE_DIR) / rel).string(); }
+
 // The whole file, byte for byte (binary mode: no newline translation); "" if unreadable.
 inline std::string slurp(const std::filesystem::path& p) {
   std::ifstream f(p, std::ios::binary);
