@@ -27,3 +27,7 @@ add_executable(measured_bench measured_bench.cpp)
 target_link_libraries(measured_bench PRIVATE taxidyn_run taxidyn_config benchmark::benchmark)
 target_compile_definitions(measured_bench PRIVATE TAXIDYN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            TAXIDYN_BENCH_SCRATCH="${CMAKE_CURRENT_BINARY_DIR}/measured-scratch")
+
+# The in-interval modal response's eval() and begin() for 8, 100, 1000 modes, 2 outputs.
+add_executable(interval_bench interval_bench.cpp)
+target_link_libraries(interval_bench PRIVATE taxidyn_synth benchmark::benchmark)

@@ -1,0 +1,81 @@
+#pragma once
+// The exact response of linear modes inside one sample interval, at any time in it
+// (issue 15, the iterative hybrid): for M·q̈ + 2ζωM·q̇ + ω²M·q = f(t) with f linear on
+// [t_n, t_n + h] (first-order hold), the outputs y(τ) = Σ_j C_rj·q_j(t_n + τ) and their
+// rates ẏ(τ) = Σ_j C_rj·q̇_j(t_n + τ), τ ∈ [0, h], in closed form: what the adaptive
+// time history needs at every right-hand-side evaluation (the gear attachment motion of
+// the modes it does not integrate). The state at τ = h is discretize()'s recurrence.
+//
+// Per interval, begin() does everything that does not depend on τ; eval() then costs
+//  - nothing per mode for the modes with ω·h ≤ kSeriesMax (rigid modes included): their
+//    exact response over the interval is an entire function of τ whose Taylor series,
+//    from the ODE's own recurrence, is summed to round-off; begin() sums C_rj times
+//    those coefficients over the modes, so eval() is one polynomial per output (degree
+//    seriesOrder(), ~25). No (1 − cos)/ω² cancellation: small ω·τ loses nothing.
+//  - one exp and one sincos per mode for the others (ω·h > kSeriesMax):
+//    q = e^{−ζωτ}(P cos ω_dτ + Q sin ω_dτ) + α + β·τ, where the particular solution's
+//    α, β ≤ the interval's scale / (ω·h)² cancel nothing at these ω·h.
+// eval() does not allocate (all buffers are sized in the constructor) and is const.
+#include <Eigen/Dense>
+#include <vector>
+
+namespace taxidyn::synth {
+
+class IntervalResponse {
+ public:
+  // Modes with ω·h at most this are summed as a Taylor series (see above).
+  static constexpr double kSeriesMax = 2.0;
+
+  // Per mode: omega ≥ 0 [rad/time], 0 ≤ zeta < 1 [-], gen_mass > 0 [mass]; out_rows:
+  // outputs × modes (e.g. the mode shapes at the gear attachments); h > 0: the sample
+  // interval [time]. Critically and over-damped modes (ζ ≥ 1) are refused
+  // (std::invalid_argument), as are sizes that do not match and non-finite values.
+  // A rigid mode is ω = 0 (its ζ plays no part, as in discretize()).
+  IntervalResponse(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta,
+                   const Eigen::VectorXd& gen_mass, const Eigen::MatrixXd& out_rows, double h);
+
+  int modes() const { return m_; }
+  int outputs() const { return r_; }
+  double step() const { return h_; }
+  int seriesModes() const { return static_cast<int>(ser_.size()); }  // ω·h ≤ kSeriesMax
+  int seriesOrder() const { return nser_; }  // degree of the summed polynomial
+
+  // Sets the interval: x is 2 × modes, [q; q̇] at t_n; f0, f1 the modal forces at t_n and
+  // t_n + h (linear in between). Does not allocate (given plain matrices/vectors).
+  void begin(const Eigen::Ref<const Eigen::MatrixXd>& x, const Eigen::Ref<const Eigen::VectorXd>& f0,
+             const Eigen::Ref<const Eigen::VectorXd>& f1);
+
+  // y[r] = Σ_j C_rj q_j(t_n + τ), ydot[r] = Σ_j C_rj q̇_j(t_n + τ), r < outputs(); ydot
+  // may be null. τ ∈ [0, h] (a little outside still gives the exact response of the
+  // linearly extrapolated force, with the series' round-off bound degrading slowly).
+  void eval(double tau, double* y, double* ydot) const;
+  void eval(double tau, Eigen::Ref<Eigen::VectorXd> y, Eigen::Ref<Eigen::VectorXd> ydot) const {
+    eval(tau, y.data(), ydot.data());
+  }
+
+  // Every mode's state [q; q̇] at t_n + τ into x (2 × modes): O(modes · seriesOrder()).
+  void state(double tau, Eigen::Ref<Eigen::MatrixXd> x) const;
+  // The state at t_n + h, to carry into the next interval's begin().
+  void endState(Eigen::Ref<Eigen::MatrixXd> x) const { state(h_, x); }
+
+ private:
+  int m_, r_;
+  double h_;
+  int nser_ = 3;  // series degree N: coefficients c_0 … c_N
+  Eigen::VectorXd omega_, sigma_, minv_;  // ω, ζω, 1/M per mode
+  std::vector<int> ser_, trig_;           // the modes of each kind
+  // Series modes, by position i in ser_: csr_[r·ms + i] the output rows; su2_ = 2ζωh,
+  // sw2_ = (ωh)²; this interval's a0h2_ = f0·h²/M, a1h3_ = (f1 − f0)·h²/M and coef_[k·ms + i]
+  // the scaled Taylor coefficients d_k = c_k·h^k of q, k ≤ N.
+  std::vector<double> csr_, su2_, sw2_, a0h2_, a1h3_, coef_;
+  // Σ over modes of C_rj × coefficient: pq_[k·R + r] (k ≤ N) of y, pv_[k·R + r] (k < N)
+  // of ẏ. The trigonometric modes' α + β·τ is added to their first two.
+  std::vector<double> pq_, pv_;
+  // Trigonometric modes, by position i in trig_: σ, ω_d; this interval's P, Q, α, β and
+  // the rate's Pd = −σP + ω_dQ, Qd = −σQ − ω_dP; ctr_ their output rows (by mode:
+  // ctr_[i·R + r]) and cp_, cq_, cpd_, cqd_ the products with P, Q, Pd, Qd (same layout).
+  std::vector<double> tsig_, twd_, tp_, tq_, ta_, tb_, tpd_, tqd_;
+  std::vector<double> ctr_, cp_, cq_, cpd_, cqd_;
+};
+
+}  // namespace taxidyn::synth
