@@ -104,9 +104,12 @@ taxidyn_stage(synth taxidyn_stream taxidyn_fftw3)
 taxidyn_stage(import taxidyn_structure taxidyn_toml nlohmann_json::nlohmann_json)
 taxidyn_stage(config taxidyn_structure taxidyn_gear taxidyn_runway taxidyn_loads taxidyn_import taxidyn_toml)
 taxidyn_stage(run taxidyn_config taxidyn_import taxidyn_statics taxidyn_timehist taxidyn_synth taxidyn_loads taxidyn_stream)
+target_compile_definitions(taxidyn_run PRIVATE TAXIDYN_VERSION="${PROJECT_VERSION}")
+# Sweeps: cases in worker processes or a Slurm job array; the table of peaks.
+taxidyn_stage(sweep taxidyn_run taxidyn_config nlohmann_json::nlohmann_json)
 
 add_executable(taxidyn apps/taxidyn/main.cpp)
-target_link_libraries(taxidyn PRIVATE taxidyn_run CLI11::CLI11 taxidyn_spdlog)
+target_link_libraries(taxidyn PRIVATE taxidyn_sweep taxidyn_run CLI11::CLI11 taxidyn_spdlog)
 if(TAXIDYN_STATIC)
   target_link_options(taxidyn PRIVATE -static)
 endif()

@@ -15,7 +15,8 @@
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
 #include "taxidyn/config/config.hpp"
-#include "taxidyn/run/driver.hpp"
+#include "taxidyn/run/job.hpp"
+#include "taxidyn/sweep/sweep.hpp"
 #include "taxidyn/run/simulation.hpp"
 #include "taxidyn/stream/sink.hpp"
 #include "taxidyn/stream/summary.hpp"
@@ -35,188 +36,60 @@ struct Options {
   std::string resume;             // --resume FILE
   std::string format = "auto";    // --format csv|f64|auto
   std::string save;               // modes --save FILE
+  std::string facts;              // run --facts FILE
+  sweep::SweepOptions sweep;      // sweep
+  std::string shard;              // sweep --shard K/N
+  bool no_progress = false;       // sweep --no-progress
+  bool no_share = false;          // sweep --no-share
 };
 
 // Set by SIGINT/SIGTERM: the run stops at the next window boundary.
 volatile std::sig_atomic_t g_stop = 0;
 extern "C" void onStopSignal(int sig) { g_stop = sig; }
 
-std::string jsonEscape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (c == '\n') {
-      out += "\\n";
-      continue;
-    }
-    out += c;
-  }
-  return out;
-}
-
-// Percent of simulated time and ETA on stderr, only when it is a terminal.
-class ProgressBar {
- public:
-  explicit ProgressBar(bool enabled) : enabled_(enabled && ::isatty(2)) {}
-  void operator()(double t, double duration) {
-    if (!enabled_) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (now - last_ < std::chrono::milliseconds(100) && t < duration) return;
-    last_ = now;
-    const double frac = duration > 0 ? t / duration : 1.0;
-    const double elapsed = std::chrono::duration<double>(now - start_).count();
-    const double eta = frac > 0 ? elapsed * (1.0 - frac) / frac : 0.0;
-    std::fprintf(stderr, "\r%5.1f%%  t = %.3f  ETA %.1f s   ", 100.0 * frac, t, eta);
-    shown_ = true;
-  }
-  ~ProgressBar() {
-    if (shown_) std::fputc('\n', stderr);
-  }
-
- private:
-  bool enabled_;
-  bool shown_ = false;
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-  std::chrono::steady_clock::time_point last_{};
-};
-
-// How a run ended, for the summary: complete, or why and where it stopped.
-struct Ending {
-  bool complete = true;
-  std::string reason;      // "interrupted by signal N", the fault's message
-  double valid_until = 0;  // time of the last sample in the outputs [time]
-};
-
-std::string factsJson(const config::RunConfig& cfg, const run::Simulation& sim,
-                      const run::RunStats& st, const Ending& end) {
-  std::string f;
-  auto num = [&](const char* k, double v) { f += std::string("  \"") + k + "\": " + shortest(v) + ",\n"; };
-  f += std::string("  \"complete\": ") + (end.complete ? "true" : "false") + ",\n";
-  if (!end.complete) {
-    f += "  \"stopped\": \"" + jsonEscape(end.reason) + "\",\n";
-    if (end.valid_until >= 0) num("valid_until", end.valid_until);  // absent: no row written
-  }
-  f += "  \"config\": \"" + cfg.file + "\",\n";
-  f += std::string("  \"method\": \"") + config::methodName(cfg.analysis.method) + "\",\n";
-  num("th_modes", cfg.analysis.th_modes);
-  if (cfg.analysis.method == config::Method::Hybrid) {
-    num("fd_modes", cfg.analysis.fd_modes);
-    f += std::string("  \"synth\": \"") + synth::backendName(sim.synthBackend()) + "\",\n";
-    num("window", sim.window());
-  }
-  f += std::string("  \"integrator\": \"") + config::integratorName(cfg.analysis.integrator) + "\",\n";
-  if (cfg.analysis.integrator == config::Integrator::Dopri5) num("tolerance", sim.tolerance());
-  num("dt", cfg.analysis.dt);
-  num("output_dt", cfg.analysis.output_dt);
-  num("duration", cfg.motion.duration);
-  num("steps", static_cast<double>(st.steps));
-  num("output_rows", static_cast<double>(st.output_rows));
-  num("rhs_evaluations", static_cast<double>(st.rhs_evaluations));
-  if (cfg.analysis.integrator == config::Integrator::Dopri5) {
-    num("accepted_steps", static_cast<double>(st.accepted_steps));
-    num("rejected_steps", static_cast<double>(st.rejected_steps));
-  }
-  num("split_steps", static_cast<double>(st.split_steps));
-  num("wall_seconds", st.wall_seconds);
-  f += "  \"peak_rss_bytes\": " + std::to_string(st.peak_rss_bytes);
-  return f;
-}
-
 int cmdRun(const Options& o) {
-  const auto t_start = std::chrono::steady_clock::now();
-  const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
-  const run::Model model = run::buildModel(cfg);
-  run::Simulation sim(model);
-  if (cfg.analysis.method == config::Method::Hybrid) {
-    spdlog::info("{}: hybrid, {}-mode time history, {}-mode synthesis ({}, window {}), dt = {}, {} steps, {} channels",
-                 cfg.file, cfg.analysis.th_modes, cfg.analysis.fd_modes,
-                 synth::backendName(sim.synthBackend()), sim.window(), shortest(cfg.analysis.dt), sim.totalSteps(),
-                 sim.channelNames().size());
-  } else {
-    spdlog::info("{}: time history with {} modes, dt = {}, {} steps, {} channels", cfg.file,
-                 cfg.analysis.th_modes, shortest(cfg.analysis.dt), sim.totalSteps(),
-                 sim.channelNames().size());
-  }
-  run::DriveOptions opt;
-  opt.checkpoint = o.checkpoint;
-  opt.checkpoint_every = o.checkpoint_every;
-  opt.config_hash = run::configHash(o.config, o.sets);
-  opt.stop = &g_stop;
-
-  const std::unique_ptr<stream::Sink> out = stream::makeSink(o.output, o.format);
-  if (auto* f64 = dynamic_cast<stream::F64Sink*>(out.get())) f64->setUnits(sim.channelUnits());
-  const std::vector<stream::Sink*> sinks{out.get()};
-  // The summary's extremes need every sample's channels, which a run without one does
-  // not compute (only the output rows).
-  stream::Summary summary(sim.summaryLayout());
-  stream::Summary* const kept = o.summary.empty() ? nullptr : &summary;
-  run::SimulationState st;
-  if (!o.resume.empty()) {
-    // Continue a checkpointed run: its state, its summary, its outputs cut to match.
-    const run::Checkpoint cp = run::readCheckpoint(o.resume, opt.config_hash);
-    sim.checkState(cp.state, o.resume);
-    if (cp.sinks.size() != sinks.size() || (!cp.stats.empty() && cp.stats.size() != sim.channelNames().size()) ||
-        (!cp.stats.empty() && (cp.ride.size() != summary.ride().size() || cp.tires.size() != summary.tires().size()))) {
-      throw ConfigError(o.resume, "", "checkpoint of a run with other outputs; expected the same outputs");
-    }
-    if (kept && cp.stats.empty()) {
-      throw ConfigError(o.resume, "",
-                        "checkpoint of a run without --summary, so the extremes before it are unknown; "
-                        "expected --summary on the run that wrote the checkpoint too");
-    }
-    st = cp.state;
-    if (kept) summary.restore(cp.stats, cp.samples, cp.events, cp.ride, cp.tires);
-    sim.resumeCounters(cp.sinks.front().rows);
-    for (size_t i = 0; i < sinks.size(); ++i) sinks[i]->resume(sim.channelNames(), cp.sinks[i]);
-    spdlog::info("resuming {} at t = {}", o.resume, shortest(static_cast<double>(st.th.step) * cfg.analysis.dt));
-  } else {
-    st = sim.initialState();
-    for (stream::Sink* s : sinks) s->begin(sim.channelNames());
-    sim.reportStaticEvents(kept);  // a resumed run has them in its checkpoint's counts
-  }
+  run::JobOptions j;
+  j.config = o.config;
+  j.sets = o.sets;
+  j.output = o.output;
+  j.format = o.format;
+  j.summary = o.summary;
+  j.checkpoint = o.checkpoint;
+  j.checkpoint_every = o.checkpoint_every;
+  j.resume = o.resume;
+  j.facts = o.facts;
+  j.progress = !o.quiet;
+  j.stop = &g_stop;
   std::signal(SIGINT, onStopSignal);
   std::signal(SIGTERM, onStopSignal);
+  return run::runJob(j);
+}
 
-  Ending end;
-  // The time of the last row the outputs hold (every complete window).
-  auto lastWritten = [&]() {
-    long rows = 0;
-    try {
-      rows = sinks.front()->flushedPosition().rows;
-    } catch (const IoError&) {
+int cmdSweep(Options& o) {
+  sweep::SweepOptions& w = o.sweep;
+  w.file = o.config;
+  w.progress = !o.quiet && !o.no_progress;
+  w.share_models = !o.no_share;
+  if (!o.shard.empty()) {
+    int k = -1, n = 0;
+    char tail = 0;
+    if (std::sscanf(o.shard.c_str(), "%d/%d%c", &k, &n, &tail) != 2 || n < 1 || k < 0 || k >= n) {
+      spdlog::error("--shard {}: expected K/N with 0 <= K < N", o.shard);
+      return kExitUsage;
     }
-    return static_cast<double>(rows - 1) * cfg.analysis.output_dt;
-  };
-  auto finishSummary = [&]() {
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-    const run::RunStats rs = sim.stats(wall);
-    if (!o.summary.empty()) writeFileAtomically(o.summary, {summary.json(factsJson(cfg, sim, rs, end))}, "the summary");
-    return rs;
-  };
-  run::Outcome outcome;
+    w.shard = k;
+    w.shards = n;
+  }
+  if ((w.slurm ? 1 : 0) + (w.collect ? 1 : 0) + (w.shards > 1 ? 1 : 0) > 1) {
+    spdlog::error("--slurm, --collect and --shard: expected one of them at most");
+    return kExitUsage;
+  }
   try {
-    ProgressBar bar(!o.quiet);
-    opt.progress = [&](double t, double d) { bar(t, d); };
-    outcome = run::drive(sim, st, sinks, kept, opt);
-  } catch (const NumericalError& e) {
-    // Keep every complete window, say where it stops, and report the fault.
-    end = {false, e.what(), lastWritten()};
-    for (stream::Sink* s : sinks) s->abandon();
-    finishSummary();
-    throw;
+    return sweep::runSweep(w);
+  } catch (const sweep::Interrupted& i) {
+    spdlog::warn("{}: interrupted by signal {}; run it again to finish what is not done", w.file, i.signal);
+    return i.signal == SIGINT ? 130 : 143;
   }
-  if (outcome == run::Outcome::Stopped) {
-    end = {false, "interrupted by signal " + std::to_string(g_stop), lastWritten()};
-    for (stream::Sink* s : sinks) s->abandon();
-    finishSummary();
-    spdlog::warn("interrupted at t = {}{}", shortest(end.valid_until),
-                 o.checkpoint.empty() ? "" : "; checkpoint " + o.checkpoint);
-    return g_stop == SIGINT ? 130 : 143;
-  }
-  const run::RunStats rs = finishSummary();
-  spdlog::info("done: {} steps in {:.3f} s, peak RSS {:.1f} MB", rs.steps, rs.wall_seconds,
-               rs.peak_rss_bytes / 1048576.0);
-  return kExitOk;
 }
 
 int cmdModes(const Options& o) {
@@ -316,6 +189,20 @@ int main(int argc, char** argv) {
   run->add_option("--checkpoint-every", o.checkpoint_every, "seconds of wall clock between checkpoints (default 60; 0: every window)")
       ->check(CLI::NonNegativeNumber);
   run->add_option("--resume", o.resume, "continue the run of this config from a checkpoint FILE");
+  run->add_option("--facts", o.facts, "write the run facts (wall time, peak RSS, host) to FILE instead of the summary");
+  CLI::App* sw = app.add_subcommand("sweep", "run the cases of a sweep file, locally or on Slurm; one table of peaks");
+  sw->add_option("sweep", o.config, "TOML sweep file")->required();
+  sw->add_option("-j,--jobs", o.sweep.jobs, "worker processes (default: the number of cores)")->check(CLI::NonNegativeNumber);
+  sw->add_option("--shard", o.shard, "run only the cases i with i % N == K (K/N; what each Slurm array task runs)");
+  sw->add_flag("--collect", o.sweep.collect, "only merge the cases' summaries into peaks.csv, peaks.json, envelope.csv");
+  sw->add_flag("--slurm", o.sweep.slurm, "submit the cases as a Slurm job array and a dependent collect job");
+  sw->add_option("--sbatch", o.sweep.sbatch_args, "an option passed to sbatch (repeatable), e.g. --sbatch=--partition=long")
+      ->allow_extra_args(false);
+  sw->add_option("--tasks", o.sweep.slurm_tasks, "Slurm array tasks (default: min(cases to run, 64))")->check(CLI::PositiveNumber);
+  sw->add_flag("--wait", o.sweep.wait, "with --slurm: wait until the collect job has run");
+  sw->add_flag("--no-progress", o.no_progress, "no progress lines");
+  sw->add_flag("--no-share", o.no_share, "solve the modes for every case (measures what sharing saves)");
+  sw->add_flag("-q,--quiet", o.quiet, "no progress and no info logs");
   CLI::App* modes = app.add_subcommand("modes", "list the modes: index, kind, frequency [Hz], generalized mass");
   addCommon(modes);
   modes->add_option("--save", o.save, "also write the model in the neutral modal format: FILE (TOML) and its CSV tables beside it");
@@ -333,6 +220,7 @@ int main(int argc, char** argv) {
 
   try {
     if (run->parsed()) return cmdRun(o);
+    if (sw->parsed()) return cmdSweep(o);
     if (modes->parsed()) return cmdModes(o);
     if (stat->parsed()) return cmdStatic(o);
     if (check->parsed()) return cmdCheck(o);

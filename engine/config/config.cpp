@@ -836,6 +836,7 @@ std::vector<structure::CutParams> readCuts(TableReader& root, const Structure& s
                    c.cut.free_body = sd == 0 ? structure::FreeBody::ElementSide : structure::FreeBody::NodeSide;
                    c.side = sd;
                  }
+                 c.cut.components = r.boolean("components", false);
                  cuts.push_back(c);
                });
   // A beam's by node, fore before aft, then name: the order of the cut channels.
@@ -944,13 +945,22 @@ RunConfig validate(const toml::table& table, const Source& source) {
   };
   for (const auto& g : c.gears) claim(g.name, "gear." + g.name);
   for (const auto& cut : c.cuts) claim(cut.name, "cut." + cut.name);
+  const auto& rec = c.output.recovery;
+  for (const auto& cut : c.cuts) {
+    if (cut.components && std::find(rec.begin(), rec.end(), structure::Recovery::ForceSummation) == rec.end())
+      throw ConfigError(source.file, "cut." + cut.name + ".components",
+                        "true, but output.recovery has no \"fs\"; expected the components of a force-summation channel "
+                        "with \"fs\" in output.recovery (or components = false)");
+  }
   for (size_t i = 0; i < c.points.size(); ++i)
     claim(c.points[i].name, i < n_node_points ? "output" : "point." + c.points[i].name);
   root.finish();
   return c;
 }
 
-std::string readFile(const std::string& path) {
+}  // namespace
+
+std::string readConfigFile(const std::string& path) {
   // An ifstream opens a directory without complaint on POSIX: refuse it first.
   std::error_code ec;
   const std::string expected = "; expected a readable TOML config file";
@@ -962,8 +972,6 @@ std::string readFile(const std::string& path) {
   if (in.bad()) throw ConfigError(path, "", std::string("cannot read: ") + std::strerror(errno) + expected);
   return text.str();
 }
-
-}  // namespace
 
 structure::ModelRequest RunConfig::request() const {
   structure::ModelRequest r;
@@ -995,8 +1003,7 @@ const char* synthChoiceName(SynthChoice s) {
   return "auto";
 }
 
-RunConfig parseConfig(const std::string& toml_text, const std::string& name,
-                      const std::vector<std::string>& overrides) {
+toml::table parseToml(const std::string& toml_text, const std::string& name) {
   const auto syntaxError = [&](const toml::parse_error& e) {
     const auto& at = e.source().begin;
     return ConfigError(name, "line " + std::to_string(at.line) + ", column " + std::to_string(at.column),
@@ -1032,13 +1039,19 @@ RunConfig parseConfig(const std::string& toml_text, const std::string& name,
   } catch (const toml::parse_error& e) {
     throw syntaxError(e);
   }
+  return root;
+}
+
+RunConfig parseConfig(const std::string& toml_text, const std::string& name,
+                      const std::vector<std::string>& overrides) {
+  toml::table root = parseToml(toml_text, name);
   Source source{name, {}};
   applyOverrides(root, overrides, source);
   return validate(root, source);
 }
 
 RunConfig loadConfig(const std::string& path, const std::vector<std::string>& overrides) {
-  return parseConfig(readFile(path), path, overrides);
+  return parseConfig(readConfigFile(path), path, overrides);
 }
 
 }  // namespace taxidyn::config

@@ -62,10 +62,11 @@ toml::table parseValue(std::string_view text) {
 }
 
 // The table that will hold the last key part, creating missing ones on the way.
+// `path`: the parent's key path as validation names it (an array entry by its index).
 toml::table& parentTable(toml::table& root, const std::vector<std::string>& parts,
-                         const std::string& override_text, Source& source) {
+                         const std::string& override_text, Source& source, std::string& path) {
   toml::table* t = &root;
-  std::string path;
+  path.clear();
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
     path = joinKey(path, parts[i]);
     if (!t->contains(parts[i])) {
@@ -73,6 +74,30 @@ toml::table& parentTable(toml::table& root, const std::vector<std::string>& part
       source.notes[path] = " (table created by --set " + override_text + ")";
     }
     toml::node* n = t->get(parts[i]);
+    if (n->is_array() && i + 2 < parts.size()) {
+      // An array of tables with names (a stick model's nodes, elements, masses): the
+      // next part names an entry.
+      toml::array& a = *n->as_array();
+      const std::string& name = parts[i + 1];
+      std::size_t k = 0;
+      toml::table* entry = namedEntry(a, name, &k);
+      if (entry) path += "[" + std::to_string(k) + "]";
+      if (!entry) {
+        std::string names;
+        for (const toml::node& e : a) {
+          const toml::table* et = e.as_table();
+          const toml::value<std::string>* en = et ? et->get_as<std::string>("name") : nullptr;
+          if (en && names.size() < 200) names += (names.empty() ? "" : ", ") + printable(en->get());
+        }
+        throw ConfigError(kSet, override_text,
+                          path + " has no entry named '" + printable(name) +
+                              "'; expected KEY=VALUE with an entry's name after the array's key (" +
+                              (names.empty() ? std::string("its entries have no names") : "names: " + names) + ")");
+      }
+      t = entry;
+      ++i;
+      continue;
+    }
     if (!n->is_table())
       throw ConfigError(
           kSet, override_text,
@@ -83,6 +108,33 @@ toml::table& parentTable(toml::table& root, const std::vector<std::string>& part
 }
 
 }  // namespace
+
+toml::table* namedEntry(toml::array& a, std::string_view name, std::size_t* index) {
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    toml::table* e = a[k].as_table();
+    const toml::value<std::string>* en = e ? e->get_as<std::string>("name") : nullptr;
+    if (en && en->get() == name) {
+      if (index) *index = k;
+      return e;
+    }
+  }
+  return nullptr;
+}
+
+const toml::node* findKey(const toml::table& root, std::string_view key) {
+  const std::vector<std::string> parts = splitKey(key);
+  const toml::table* t = &root;
+  for (std::size_t i = 0; t && i < parts.size(); ++i) {
+    const toml::node* n = t->get(parts[i]);
+    if (!n || i + 1 == parts.size()) return n;
+    if (n->is_array() && i + 2 < parts.size()) {
+      t = namedEntry(const_cast<toml::array&>(*n->as_array()), parts[++i]);  // read only
+    } else {
+      t = n->as_table();
+    }
+  }
+  return nullptr;
+}
 
 void applyOverrides(toml::table& root, const std::vector<std::string>& overrides, Source& source) {
   for (const std::string& text : overrides) {
@@ -98,9 +150,9 @@ void applyOverrides(toml::table& root, const std::vector<std::string>& overrides
     const toml::node& v = *value.get("v");
     if (v.is_table()) throw ConfigError(kSet, s, "got a table; expected a scalar or array VALUE");
 
-    toml::table& parent = parentTable(root, parts, s, source);
     std::string path;  // as validation messages will name it
-    for (const std::string& part : parts) path = joinKey(path, part);
+    toml::table& parent = parentTable(root, parts, s, source, path);
+    path = joinKey(path, parts.back());
     if (const toml::node* old = parent.get(parts.back()); old && old->is_table())
       throw ConfigError(kSet, s, path + " is a table; expected KEY to name a value inside it");
     parent.insert_or_assign(parts.back(), v);

@@ -16,4 +16,10 @@ namespace taxidyn::config {
 // Throws ConfigError("--set", override, ...) for a malformed override.
 void applyOverrides(toml::table& root, const std::vector<std::string>& overrides, Source& source);
 
+// How --set addresses an entry of an array of tables: by its `name`. The first such
+// entry of `a` and its index; null if there is none.
+toml::table* namedEntry(toml::array& a, std::string_view name, std::size_t* index = nullptr);
+// The value at a dotted key path as --set addresses it; null if there is none.
+const toml::node* findKey(const toml::table& root, std::string_view key);
+
 }  // namespace taxidyn::config

@@ -8,37 +8,9 @@
 
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
+#include "taxidyn/common/text.hpp"
 
 namespace taxidyn::config {
-
-namespace {
-
-bool isBareKey(std::string_view key) {
-  if (key.empty()) return false;
-  return std::all_of(key.begin(), key.end(), [](char c) {
-    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
-  });
-}
-
-// A TOML basic string: quotes, backslashes and control characters escaped.
-std::string quoted(std::string_view s) {
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out = "\"";
-  for (char c : s) {
-    const auto u = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (u < 0x20 || u == 0x7f) {
-      out += "\\u00";
-      out += kHex[u >> 4];
-      out += kHex[u & 0xf];
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
 
 // A float as TOML writes it: shortest round trip, with ".0" when it looks integral.
 std::string floatText(double v) {
@@ -53,6 +25,17 @@ std::string floatText(double v) {
   if (s.find_first_of(".eE") == std::string::npos) s += ".0";
   return s;
 }
+
+namespace {
+
+bool isBareKey(std::string_view key) {
+  if (key.empty()) return false;
+  return std::all_of(key.begin(), key.end(), [](char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+  });
+}
+
+
 
 const char* typeName(const toml::node& node) {
   switch (node.type()) {
@@ -104,7 +87,7 @@ std::string rangeText(int lo, int hi, std::string_view what) {
 
 std::string optionsText(const std::vector<std::string_view>& options) {
   std::string s = "one of ";
-  for (std::size_t i = 0; i < options.size(); ++i) s += (i ? ", " : "") + quoted(options[i]);
+  for (std::size_t i = 0; i < options.size(); ++i) s += (i ? ", " : "") + quote(options[i]);
   return s;
 }
 
@@ -136,14 +119,14 @@ std::string noteFor(const Source& source, const std::string& key_path) {
 }  // namespace
 
 std::string joinKey(std::string_view parent, std::string_view key) {
-  std::string k = isBareKey(key) ? std::string(key) : quoted(key);
+  std::string k = isBareKey(key) ? std::string(key) : quote(key);
   return parent.empty() ? k : std::string(parent) + "." + k;
 }
 
 std::string describe(const toml::node& node) {
   if (auto v = node.as_integer()) return std::to_string(v->get());
   if (auto v = node.as_floating_point()) return floatText(v->get());
-  if (auto v = node.as_string()) return quoted(v->get());
+  if (auto v = node.as_string()) return quote(v->get());
   if (auto v = node.as_boolean()) return v->get() ? "true" : "false";
   return typeName(node);
 }
@@ -222,7 +205,7 @@ void TableReader::missing(std::string_view key, std::string_view expected) const
   std::string hint;
   for (auto&& [k, v] : table_) {
     const bool asked = std::find(known_.begin(), known_.end(), k.str()) != known_.end();
-    if (!asked && editDistance(k.str(), key) <= 2) hint = " (found " + quoted(k.str()) + ", a misspelling?)";
+    if (!asked && editDistance(k.str(), key) <= 2) hint = " (found " + quote(k.str()) + ", a misspelling?)";
   }
   raise(joinKey(path_, key), "missing" + hint + "; expected " + std::string(expected));
 }
@@ -279,6 +262,77 @@ std::vector<double> TableReader::reals(std::string_view key, Quantity q) {
       throw ConfigError(e.file(), joinKey(path_, key) + "[" + std::to_string(i) + "]", e.detail());
     }
   }
+  return out;
+}
+
+namespace {
+
+// A value as TOML text that reads back as the same value: floats at shortest round
+// trip (with ".0" where that alone would read as an integer), strings quoted. Empty
+// for what is not a scalar or an array of them.
+std::string valueText(const toml::node& n) {
+  if (const auto* i = n.as_integer()) return std::to_string(i->get());
+  if (const auto* f = n.as_floating_point()) return floatText(f->get());
+  if (const auto* b = n.as_boolean()) return b->get() ? "true" : "false";
+  if (const auto* str = n.as_string()) return quote(str->get());
+  if (const auto* a = n.as_array()) {
+    std::string t = "[";
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const std::string item = (*a)[i].is_array() ? "" : valueText((*a)[i]);
+      if (item.empty()) return "";
+      t += (i ? ", " : "") + item;
+    }
+    return t + "]";
+  }
+  return "";
+}
+
+}  // namespace
+
+std::vector<std::string> TableReader::valueTexts(std::string_view key) {
+  const toml::node* n = take(key);
+  if (!n) return {};
+  if (!n->is_array()) wrongType(key, *n, "an array of values");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < n->as_array()->size(); ++i) {
+    const toml::node& item = *n->as_array()->get(i);
+    out.push_back(valueText(item));
+    if (out.back().empty()) failItem(key, i, describe(item), "a number, a string, a boolean or an array of them");
+  }
+  return out;
+}
+
+std::vector<std::string> TableReader::texts(std::string_view key, std::string_view what) {
+  const toml::node* n = take(key);
+  if (!n) return {};
+  if (!n->is_array()) wrongType(key, *n, "an array of strings: " + std::string(what));
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < n->as_array()->size(); ++i) {
+    const toml::node& item = *n->as_array()->get(i);
+    if (!item.is_string()) failItem(key, i, describe(item), "a string: " + std::string(what));
+    out.push_back(item.as_string()->get());
+  }
+  return out;
+}
+
+std::vector<std::pair<std::string, std::string>> TableReader::overrideTable(std::string_view key) {
+  const toml::node* n = take(key);
+  if (!n) return {};
+  if (!n->is_table()) wrongType(key, *n, "a table of overrides, {\"dotted.key\" = value, ...}");
+  std::vector<std::pair<std::string, std::string>> out;
+  auto walk = [&](auto&& self, const toml::table& t, const std::string& prefix) -> void {
+    for (const auto& [k, v] : t) {
+      const std::string name = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+      if (const auto* sub = v.as_table()) {
+        self(self, *sub, name);
+        continue;
+      }
+      const std::string text = valueText(v);
+      if (text.empty()) raise(joinKey(joinKey(path_, key), name), "got " + describe(v) + "; expected a number, a string, a boolean or an array of them");
+      out.emplace_back(name, text);
+    }
+  };
+  walk(walk, *n->as_table(), "");
   return out;
 }
 

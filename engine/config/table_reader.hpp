@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace taxidyn::config {
@@ -38,6 +39,9 @@ inline constexpr int kNoLimit = std::numeric_limits<int>::max();
 // Key path of `key` inside the table at `parent` ("" for the root); keys that are
 // not bare TOML keys are quoted.
 std::string joinKey(std::string_view parent, std::string_view key);
+// A float as TOML text that reads back as the same double: shortest round trip (plain
+// digits while short), with ".0" where it would read as an integer; nan, inf, -inf.
+std::string floatText(double v);
 // How a value is shown after "got": 12, 12.0, "text", nan, a table.
 std::string describe(const toml::node& node);
 // `text` with control characters escaped (\n, \t, \xNN), so that a message quoting
@@ -45,6 +49,12 @@ std::string describe(const toml::node& node);
 std::string printable(std::string_view text);
 // True for [A-Za-z_][A-Za-z0-9_]*, the names that can prefix a channel.
 bool isIdentifier(std::string_view name);
+
+// The text of a config file; ConfigError naming it when it cannot be read.
+std::string readConfigFile(const std::string& path);
+// A TOML text parsed; a syntax error (or a code point toml++ cannot take safely) as
+// ConfigError naming `name`, the line and the column.
+toml::table parseToml(const std::string& toml_text, const std::string& name);
 
 class TableReader {
  public:
@@ -85,6 +95,14 @@ class TableReader {
   TableReader optionalTable(std::string_view key, std::string_view what);
   // An array of tables (absent: empty), each read at path key[i].
   std::vector<TableReader> tables(std::string_view key, std::string_view what);
+  // Values as --set takes them (TOML text: 600.0, "soft", true, [1, 2]). An array's
+  // items (absent: empty), each a scalar or an array of scalars; a table of overrides
+  // (absent: empty), its keys dotted paths (nested tables joined by dots), in the
+  // table's (sorted) key order.
+  std::vector<std::string> valueTexts(std::string_view key);
+  // An array of strings (absent: empty).
+  std::vector<std::string> texts(std::string_view key, std::string_view what);
+  std::vector<std::pair<std::string, std::string>> overrideTable(std::string_view key);
   // Whether the key's value is a string (the key is not marked as known).
   bool isText(std::string_view key) const;
 

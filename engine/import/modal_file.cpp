@@ -564,24 +564,11 @@ void numbers(std::string& out, const Eigen::Ref<const Eigen::RowVectorXd>& r) {
   }
 }
 
-std::string quoted(const std::string& s) {
-  std::string o = "\"";
-  for (char ch : s) {
-    if (ch == '"' || ch == '\\') o += '\\';
-    o += ch;
-  }
-  return o + "\"";
-}
 
 }  // namespace
 
 namespace {
 
-std::string jsonList(const std::vector<std::string>& v) {
-  std::string o = "[";
-  for (size_t i = 0; i < v.size(); ++i) o += (i ? ", " : "") + quoted(v[i]);
-  return o + "]";
-}
 
 // The binary twin: the blocks the sidecar names, float64 little-endian, back to back.
 void writeBinary(const std::string& path, const ModalSave& s) {
@@ -611,13 +598,13 @@ void writeBinary(const std::string& path, const ModalSave& s) {
   for (int k : s.shape_grids) shape_grids.push_back(g.grids[k].name);
   AtomicText side(path + ".json");
   std::string& h = side.text();
-  h = "{\n  \"format\": \"taxidyn-modal\",\n  \"version\": 1,\n  \"source\": " + quoted(s.source) + ",\n";
+  h = "{\n  \"format\": \"taxidyn-modal\",\n  \"version\": 1,\n  \"source\": " + quote(s.source) + ",\n";
   h += "  \"gravity\": " + shortest(g.gravity) + ",\n  \"weight\": " + shortest(m.weight) + ",\n";
   h += std::string("  \"symmetric\": ") + (g.symmetric ? "true" : "false") + ",\n";
-  h += "  \"gears\": " + jsonList(s.gears) + ",\n  \"kinds\": " + jsonList(kinds) + ",\n";
-  h += "  \"grids\": " + jsonList(grids) + ",\n  \"shape_grids\": " + jsonList(shape_grids) + ",\n";
+  h += "  \"gears\": " + quotedList(s.gears) + ",\n  \"kinds\": " + quotedList(kinds) + ",\n";
+  h += "  \"grids\": " + quotedList(grids) + ",\n  \"shape_grids\": " + quotedList(shape_grids) + ",\n";
   h += std::string("  \"slopes\": ") + (s.slopes ? "true" : "false") + ",\n";
-  h += "  \"channels\": " + jsonList(m.channel_names) + ",\n  \"units\": " + jsonList(m.channel_units) + ",\n";
+  h += "  \"channels\": " + quotedList(m.channel_names) + ",\n  \"units\": " + quotedList(m.channel_units) + ",\n";
   h += "  \"layout\": \"float64 little-endian blocks, row-major: modes (omega, zeta, generalized_mass, "
        "gravity_force per mode), grids (x, y, mass, mass_dx, mass_dy, j_aa, j_bb, j_ab), shapes (w[, a, b] rows "
        "of shape_grids, a value per mode), map_q, map_v, map_a (channel x mode), map_f (channel x gear), map_c\"\n}\n";
@@ -695,15 +682,15 @@ void writeModalFile(const std::string& path, const ModalSave& s) {
   AtomicText header(path);
   std::string& h = header.text();
   h = "# taxidyn modal model (docs/modal-format.md)\nformat = \"taxidyn-modal\"\nversion = 1\n";
-  h += "source = " + quoted(s.source) + "\n";
+  h += "source = " + quote(s.source) + "\n";
   h += "gravity = " + shortest(g.gravity) + "\n";
   h += "weight = " + shortest(m.weight) + "\n";
   h += std::string("symmetric = ") + (g.symmetric ? "true" : "false") + "\n";
   h += "gears = [";
-  for (size_t i = 0; i < s.gears.size(); ++i) h += (i ? ", " : "") + quoted(s.gears[i]);
+  for (size_t i = 0; i < s.gears.size(); ++i) h += (i ? ", " : "") + quote(s.gears[i]);
   h += "]\n";
-  h += "modes = " + quoted(names[0]) + "\ngrids = " + quoted(names[1]) + "\nshapes = " + quoted(names[2]) +
-       "\nchannels = " + quoted(names[3]) + "\n";
+  h += "modes = " + quote(names[0]) + "\ngrids = " + quote(names[1]) + "\nshapes = " + quote(names[2]) +
+       "\nchannels = " + quote(names[3]) + "\n";
   modes.commit();
   grids.commit();
   shapes.commit();

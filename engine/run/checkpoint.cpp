@@ -9,18 +9,13 @@
 
 #include "taxidyn/common/atomic_file.hpp"
 #include "taxidyn/common/error.hpp"
+#include "taxidyn/common/text.hpp"
 
 namespace taxidyn::run {
 
 namespace {
 
 constexpr char kMagic[8] = {'T', 'X', 'D', 'Y', 'C', 'K', 'P', 'T'};
-
-std::uint64_t fnv1a(const void* data, size_t n, std::uint64_t h = 1469598103934665603ULL) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ULL;
-  return h;
-}
 
 // Raw little-endian-host serialization of plain values, vectors and matrices.
 class Writer {
@@ -98,6 +93,11 @@ void putExceedance(Writer& w, const stream::Exceedance& e) {
   for (double v : {e.t_start, e.t_end, e.x_start, e.x_end, e.peak, e.t_peak, e.x_peak}) w.put(v);
 }
 
+void putValues(Writer& w, const std::vector<double>& v) {
+  w.put<std::int64_t>(static_cast<std::int64_t>(v.size()));
+  for (double x : v) w.put(x);
+}
+
 // A count of items that follow: refused when negative or beyond what the payload can hold.
 size_t count(Reader& r, size_t payload) {
   const auto n = r.get<std::int64_t>();
@@ -115,6 +115,12 @@ std::vector<stream::ChannelStats> getStats(Reader& r, size_t payload) {
     c.t_max = r.get<double>();
   }
   return stats;
+}
+
+std::vector<double> getValues(Reader& r, size_t payload) {
+  std::vector<double> v(count(r, payload));
+  for (double& x : v) x = r.get<double>();
+  return v;
 }
 
 stream::Exceedance getExceedance(Reader& r) {
@@ -150,6 +156,7 @@ void writeCheckpoint(const std::string& path, const Checkpoint& cp) {
   w.put<std::uint8_t>(th.fsal);
   w.matrix(th.x0);
   w.matrix(th.k);
+  for (long c : {th.rhs_evaluations, th.split_steps, th.accepted_steps, th.rejected_steps}) w.put<std::int64_t>(c);
   const synth::SynthState& sy = cp.state.synth;
   w.put<std::int64_t>(sy.step);
   w.matrix(sy.x);
@@ -177,6 +184,10 @@ void writeCheckpoint(const std::string& path, const Checkpoint& cp) {
     w.put(e.a_last);
   }
   putStats(w, cp.tires);
+  const stream::CorrelatedRows& co = cp.correlated;
+  w.put<std::int64_t>(co.channels);
+  w.put<std::int64_t>(co.gears);
+  for (const std::vector<double>* v : {&co.at_min, &co.at_max, &co.x_at_min, &co.x_at_max}) putValues(w, *v);
   w.put<std::int64_t>(static_cast<std::int64_t>(cp.sinks.size()));
   for (const stream::SinkPosition& p : cp.sinks) {
     w.put<std::int64_t>(p.rows);
@@ -233,6 +244,8 @@ Checkpoint readCheckpoint(const std::string& path, std::uint64_t expected_hash) 
   th.fsal = r.get<std::uint8_t>() != 0;
   th.x0 = r.matrix();
   th.k = r.matrix();
+  for (long* c : {&th.rhs_evaluations, &th.split_steps, &th.accepted_steps, &th.rejected_steps})
+    *c = static_cast<long>(r.get<std::int64_t>());
   synth::SynthState& sy = cp.state.synth;
   sy.step = r.get<std::int64_t>();
   sy.x = r.matrix();
@@ -263,6 +276,13 @@ Checkpoint readCheckpoint(const std::string& path, std::uint64_t expected_hash) 
     if (e.in < -1 || e.in > 1 || e.count_above < 0 || e.count_below < 0) r.damaged();
   }
   cp.tires = getStats(r, payload.size());
+  stream::CorrelatedRows& co = cp.correlated;
+  const size_t channels = count(r, payload.size()), gears = count(r, payload.size());
+  if (channels > 1u << 20 || gears > 1u << 20) r.damaged();
+  co.channels = static_cast<int>(channels);
+  co.gears = static_cast<int>(gears);
+  for (std::vector<double>* v : {&co.at_min, &co.at_max, &co.x_at_min, &co.x_at_max}) *v = getValues(r, payload.size());
+  if (!co.fits(co.channels, co.gears)) r.damaged();
   cp.sinks.resize(static_cast<size_t>(r.get<std::int64_t>()));
   for (stream::SinkPosition& p : cp.sinks) {
     p.rows = r.get<std::int64_t>();

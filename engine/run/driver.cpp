@@ -16,6 +16,7 @@ void checkpointNow(const SimulationState& st, const std::vector<stream::Sink*>& 
     cp.events = summary->events();
     cp.ride = summary->rideStates();
     cp.tires = summary->tires();
+    cp.correlated = summary->correlated();
   }
   // Everything before the boundary must be on disk before the checkpoint says so.
   for (stream::Sink* s : sinks) cp.sinks.push_back(s->flushedPosition());

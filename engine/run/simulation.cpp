@@ -2,13 +2,16 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <iterator>
 #include <limits>
 
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
+#include "taxidyn/common/text.hpp"
 #include "taxidyn/import/calculix.hpp"
 #include "taxidyn/import/fe_importer.hpp"
 #include "taxidyn/import/modal_file.hpp"
@@ -62,16 +65,94 @@ structure::ModalModel importedModel(const config::RunConfig& cfg, std::shared_pt
 
 }  // namespace
 
-Model buildModel(const config::RunConfig& cfg) {
+std::shared_ptr<const structure::ModeShapes> ModeCache::get(const structure::StickParams& p) {
+  const std::string key = structure::fingerprint(p);
+  auto it = shapes_.find(key);
+  if (it != shapes_.end()) {
+    ++hits_;
+    return it->second;
+  }
+  auto sh = std::make_shared<const structure::ModeShapes>(structure::solveModes(structure::StickModel(p)));
+  ++solved_;
+  shapes_.emplace(key, sh);
+  return sh;
+}
+
+const ModeCache::Imported& ModeCache::imported(const std::string& key, const std::function<Imported()>& read) {
+  auto it = imported_.find(key);
+  if (it != imported_.end()) {
+    ++hits_;
+    return it->second;
+  }
+  Imported m = read();
+  ++solved_;
+  return imported_.emplace(key, std::move(m)).first->second;
+}
+
+namespace {
+
+// What an imported model depends on: its files (name, size, modification time), the
+// import's settings, the node names and the run's request.
+std::string importKey(const config::RunConfig& cfg) {
+  const config::ImportParams& ip = cfg.imported;
+  std::string k = std::to_string(static_cast<int>(cfg.structure_type)) + "\n";
+  for (const std::string& f : {ip.file, ip.dat, ip.inp, ip.bulk}) {
+    k += quote(f) + ":";
+    std::error_code ec;
+    if (!f.empty()) {
+      const auto size = std::filesystem::file_size(f, ec);
+      const auto time = std::filesystem::last_write_time(f, ec);
+      k += std::to_string(ec ? 0 : size) + "," + std::to_string(ec ? 0 : time.time_since_epoch().count());
+    }
+    k += "\n";
+  }
+  auto num = [&](double v) {
+    appendShortest(k, v);
+    k += ',';
+  };
+  num(ip.use_mass_table ? 1 : 0);
+  for (const auto& pm : ip.mass_table) {
+    for (double v : {static_cast<double>(pm.grid), pm.mass, pm.dx, pm.dy, pm.dz, pm.ixx, pm.iyy}) num(v);
+  }
+  num(ip.modes);
+  num(ip.rigid_below);
+  num(cfg.stick.gravity);
+  num(cfg.stick.damping);
+  for (const auto& n : cfg.stick.nodes) k += quote(n.name) + ",";
+  return k + "\n" + structure::fingerprint(cfg.request());
+}
+
+}  // namespace
+
+std::string modelKey(const config::RunConfig& cfg) {
+  return cfg.importedStructure() ? "imported\n" + importKey(cfg) : "stick\n" + structure::fingerprint(cfg.stick);
+}
+
+Model buildModel(const config::RunConfig& cfg, ModeCache* cache) {
   Model m{cfg, {}, {}, {}, {}};
   std::string note;
   try {
     if (cfg.importedStructure()) {
-      m.modes = importedModel(cfg, m.grids, note);
+      if (cache) {
+        const ModeCache::Imported& im = cache->imported(importKey(cfg), [&] {
+          ModeCache::Imported r;
+          r.modes = importedModel(cfg, r.grids, r.note);
+          return r;
+        });
+        m.modes = im.modes;
+        m.grids = im.grids;
+        note = im.note;
+      } else {
+        m.modes = importedModel(cfg, m.grids, note);
+      }
     } else {
       // The producer: the stick model (a beam is one), its modes, the run's rows and maps.
       const structure::StickModel stick(cfg.stick);
-      m.modes = structure::buildModalModel(stick, structure::solveModes(stick), cfg.request());
+      if (cache) {
+        m.modes = structure::buildModalModel(stick, *cache->get(cfg.stick), cfg.request());
+      } else {
+        m.modes = structure::buildModalModel(stick, structure::solveModes(stick), cfg.request());
+      }
     }
     if (cfg.lift.enabled()) {
       // The lift's nodes were inputs (a gear's node shares the gear's): one lift input.
@@ -82,6 +163,15 @@ Model buildModel(const config::RunConfig& cfg) {
         weight[i] = cfg.lift.fractions[k] / m.modes.gear_count[i];
       }
       m.modes.foldLiftInputs(static_cast<int>(inputs.size() - cfg.gears.size()), weight);
+    }
+    for (const structure::CutParams& cut : cfg.cuts) {
+      if (!cut.components) continue;
+      const auto& names = m.modes.channel_names;
+      const auto it = std::find(names.begin(), names.end(), cut.name + ".fs");
+      if (it == names.end())
+        throw ConfigError("", "cut." + cut.name + ".components",
+                          "true, but the model has no channel " + cut.name + ".fs; expected output.recovery with \"fs\"");
+      m.modes.addForceComponents(static_cast<int>(it - names.begin()));
     }
     const int nr = static_cast<int>(m.modes.rigid.size());
     if (cfg.analysis.th_modes < nr)

@@ -8,6 +8,7 @@
 
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
+#include "taxidyn/common/text.hpp"
 #include "taxidyn/stream/sink.hpp"
 
 namespace taxidyn::stream {
@@ -28,33 +29,6 @@ std::uint64_t toFile(double v) {
 double fromFile(std::uint64_t u) {
   if constexpr (std::endian::native == std::endian::big) u = __builtin_bswap64(u);
   return std::bit_cast<double>(u);
-}
-
-void jsonString(std::string& out, const std::string& s) {
-  out += '"';
-  for (const char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      static const char* hex = "0123456789abcdef";
-      out += "\\u00";
-      out += hex[(c >> 4) & 0xf];
-      out += hex[c & 0xf];
-    } else {
-      out += c;
-    }
-  }
-  out += '"';
-}
-
-void jsonList(std::string& out, const std::vector<std::string>& v) {
-  out += '[';
-  for (size_t i = 0; i < v.size(); ++i) {
-    if (i > 0) out += ", ";
-    jsonString(out, v[i]);
-  }
-  out += ']';
 }
 
 }  // namespace
@@ -152,7 +126,7 @@ std::string F64Sink::sidecar(bool complete) const {
   std::string s = "{\n  \"format\": \"f64le\",\n";
   s += "  \"layout\": \"rows of [time, channels...], float64 little-endian, no header\",\n";
   s += "  \"data\": ";
-  jsonString(s, std::filesystem::path(data).filename().string());
+  appendQuoted(s, std::filesystem::path(data).filename().string());
   s += std::string(",\n  \"complete\": ") + (complete ? "true" : "false") + ",\n";
   s += "  \"rows\": " + std::to_string(file_.bytes() / (width * kWordBytes)) + ",\n";
   s += "  \"columns\": " + std::to_string(width) + ",\n";
@@ -163,10 +137,10 @@ std::string F64Sink::sidecar(bool complete) const {
     s += "null";
   }
   s += ",\n  \"channels\": ";
-  jsonList(s, names_);
+  s += quotedList(names_);
   if (!units_.empty()) {
     s += ",\n  \"units\": ";
-    jsonList(s, units_);
+    s += quotedList(units_);
   }
   s += "\n}\n";
   return s;

@@ -2,7 +2,10 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
+
 #include "taxidyn/common/format.hpp"
+#include "taxidyn/common/text.hpp"
 
 namespace taxidyn::stream {
 
@@ -26,26 +29,69 @@ Summary::Summary(const SummaryLayout& layout) : layout_(layout) {
     s.static_value = layout.static_tire_forces[g];
     tires_.push_back(s);
   }
+  corr_ = CorrelatedRows::sized(static_cast<int>(ch_.size()), static_cast<int>(layout.gears.size()));
+  row_min_.assign(ch_.size(), -1);
+  row_max_.assign(ch_.size(), -1);
+}
+
+CorrelatedRows CorrelatedRows::sized(int channels, int gears) {
+  CorrelatedRows r;
+  r.channels = channels;
+  r.gears = gears;
+  const auto n = static_cast<size_t>(channels);
+  r.at_min.assign(n * n, 0.0);
+  r.at_max.assign(n * n, 0.0);
+  r.x_at_min.assign(n * static_cast<size_t>(gears), 0.0);
+  r.x_at_max.assign(n * static_cast<size_t>(gears), 0.0);
+  return r;
+}
+
+bool CorrelatedRows::fits(int n_channels, int n_gears) const {
+  const auto n = static_cast<size_t>(n_channels), g = static_cast<size_t>(n_gears);
+  return channels == n_channels && gears == n_gears && at_min.size() == n * n && at_max.size() == n * n &&
+         x_at_min.size() == n * g && x_at_max.size() == n * g;
 }
 
 namespace {
+// Strict comparisons: of equal values the first sample's is kept.
 void extremes(ChannelStats& s, double v, double t, bool first) {
   if (first || v < s.min) { s.min = v; s.t_min = t; }
   if (first || v > s.max) { s.max = v; s.t_max = t; }
+}
+// The same, noting row i as the row of an extreme that changed.
+void extremes(ChannelStats& s, double v, double t, bool first, int i, int& row_min, int& row_max) {
+  if (first || v < s.min) { s.min = v; s.t_min = t; row_min = i; }
+  if (first || v > s.max) { s.max = v; s.t_max = t; row_max = i; }
 }
 }  // namespace
 
 void Summary::update(const Chunk& chunk, const Chunk* gears) {
   const bool tires = gears != nullptr && !tires_.empty();
+  const int n = static_cast<int>(ch_.size());
+  std::fill(row_min_.begin(), row_min_.end(), -1);
+  std::fill(row_max_.begin(), row_max_.end(), -1);
   for (int i = 0; i < chunk.rows; ++i) {
     const double t = chunk.time(i);
     const bool first = samples_ == 0;
-    for (size_t c = 0; c < ch_.size(); ++c) extremes(ch_[c], chunk.data(i, static_cast<int>(c)), t, first);
+    for (int c = 0; c < n; ++c) extremes(ch_[c], chunk.data(i, c), t, first, i, row_min_[c], row_max_[c]);
     for (size_t k = 0; k < ride_.size(); ++k) ride_[k].add(t, chunk.data(i, ride_col_[k]));
     if (tires) {
       for (size_t g = 0; g < tires_.size(); ++g) extremes(tires_[g], gears->data(i, layout_.tire_columns[g]), t, first);
     }
     ++samples_;
+  }
+  // The correlated rows: once per channel whose extreme moved in this window, from the
+  // row it moved to last (the chunk still holds every channel of it).
+  const int ng = corr_.gears;
+  const auto& where = layout_.gear_position;
+  auto keep = [&](int c, int row, double t, std::vector<double>& values, std::vector<double>& x) {
+    const size_t at = static_cast<size_t>(c);
+    for (int k = 0; k < n; ++k) values[at * n + k] = chunk.data(row, k);
+    for (int g = 0; g < ng; ++g) x[at * ng + g] = where ? where(g, t) : 0.0;
+  };
+  for (int c = 0; c < n; ++c) {
+    if (row_min_[c] >= 0) keep(c, row_min_[c], ch_[c].t_min, corr_.at_min, corr_.x_at_min);
+    if (row_max_[c] >= 0) keep(c, row_max_[c], ch_[c].t_max, corr_.at_max, corr_.x_at_max);
   }
 }
 
@@ -56,7 +102,8 @@ std::vector<ExceedanceState> Summary::rideStates() const {
 }
 
 void Summary::restore(const std::vector<ChannelStats>& channels, long samples, const std::vector<EventCount>& events,
-                      const std::vector<ExceedanceState>& ride, const std::vector<ChannelStats>& tires) {
+                      const std::vector<ExceedanceState>& ride, const std::vector<ChannelStats>& tires,
+                      const CorrelatedRows& correlated) {
   auto keepNames = [](std::vector<ChannelStats>& to, const std::vector<ChannelStats>& from) {
     for (size_t c = 0; c < to.size() && c < from.size(); ++c) {
       const std::string name = to[c].name;
@@ -67,6 +114,7 @@ void Summary::restore(const std::vector<ChannelStats>& channels, long samples, c
   keepNames(ch_, channels);
   keepNames(tires_, tires);
   for (size_t k = 0; k < ride_.size() && k < ride.size(); ++k) ride_[k].restore(ride[k]);
+  if (correlated.fits(corr_.channels, corr_.gears)) corr_ = correlated;
   samples_ = samples;
   events_ = events;
 }
@@ -82,14 +130,6 @@ void Summary::countEvent(std::string_view gear, std::string_view kind) {
 }
 
 namespace {
-void jsonString(std::string& out, const std::string& s) {
-  out += '"';
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  out += '"';
-}
 void jsonNumber(std::string& out, double v) { appendShortest(out, v); }
 }  // namespace
 
@@ -99,7 +139,7 @@ std::string Summary::json(const std::string& facts) const {
   out += "  \"samples\": " + std::to_string(samples_) + ",\n  \"events\": {";
   for (size_t k = 0; k < events_.size(); ++k) {
     out += k == 0 ? "\n    " : ",\n    ";
-    jsonString(out, events_[k].gear + "." + events_[k].kind);
+    appendQuoted(out, events_[k].gear + "." + events_[k].kind);
     out += ": " + std::to_string(events_[k].count);
   }
   out += events_.empty() ? "},\n" : "\n  },\n";
@@ -107,7 +147,7 @@ std::string Summary::json(const std::string& facts) const {
   for (size_t c = 0; c < ch_.size(); ++c) {
     const ChannelStats& s = ch_[c];
     out += "    ";
-    jsonString(out, s.name);
+    appendQuoted(out, s.name);
     out += ": {\"static\": ";
     jsonNumber(out, s.static_value);
     out += ", \"min\": ";
@@ -118,13 +158,39 @@ std::string Summary::json(const std::string& facts) const {
     jsonNumber(out, s.max);
     out += ", \"t_max\": ";
     jsonNumber(out, s.t_max);
+    const int ci = static_cast<int>(c);
+    out += ", \"at_min\": ";
+    correlatedJson(out, corr_.valuesAtMin(ci), corr_.xAtMin(ci));
+    out += ", \"at_max\": ";
+    correlatedJson(out, corr_.valuesAtMax(ci), corr_.xAtMax(ci));
     out += c + 1 < ch_.size() ? "},\n" : "}\n";
   }
   out += "  },\n";
   rideJson(out);
   loadFactorsJson(out);
-  out += "}\n";
+  out += ",\n  \"channel_order\": [";
+  for (size_t c = 0; c < ch_.size(); ++c) {
+    if (c > 0) out += ", ";
+    appendQuoted(out, ch_[c].name);
+  }
+  out += "]\n}\n";
   return out;
+}
+
+void Summary::correlatedJson(std::string& out, const double* values, const double* x) const {
+  out += "{\"x\": {";
+  for (int g = 0; g < corr_.gears; ++g) {
+    if (g > 0) out += ", ";
+    appendQuoted(out, layout_.gears[static_cast<size_t>(g)]);
+    out += ": ";
+    jsonNumber(out, x[g]);
+  }
+  out += "}, \"values\": [";
+  for (int k = 0; k < corr_.channels; ++k) {
+    if (k > 0) out += ", ";
+    jsonNumber(out, values[k]);
+  }
+  out += "]}";
 }
 
 namespace {
@@ -161,7 +227,7 @@ void Summary::rideJson(std::string& out) const {
     const Exceedances& r = ride_[k];
     const ChannelStats& s = ch_[ride_col_[k]];
     out += k == 0 ? "\n    " : ",\n    ";
-    jsonString(out, s.name);
+    appendQuoted(out, s.name);
     out += ": {";
     member(out, "min", s.min);
     member(out, "t_min", s.t_min);
@@ -194,7 +260,7 @@ void Summary::loadFactorsJson(std::string& out) const {
   for (size_t g = 0; g < tires_.size(); ++g) {
     const ChannelStats& s = tires_[g];
     out += g == 0 ? "\n    " : ",\n    ";
-    jsonString(out, s.name);
+    appendQuoted(out, s.name);
     out += ": {";
     member(out, "static_tire_force", s.static_value);
     // A gear off the ground at rest has no load factor.
@@ -217,7 +283,7 @@ void Summary::loadFactorsJson(std::string& out) const {
     member(out, "x_min", at(static_cast<int>(g), s.t_min), false);
     out += "}";
   }
-  out += tires_.empty() ? "}\n" : "\n  }\n";
+  out += tires_.empty() ? "}" : "\n  }";
 }
 
 long peakRssBytes() {

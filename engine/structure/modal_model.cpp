@@ -4,6 +4,8 @@
 #include <cmath>
 
 #include "taxidyn/common/error.hpp"
+#include "taxidyn/common/text.hpp"
+#include "taxidyn/common/format.hpp"
 #include "taxidyn/structure/grid_model.hpp"
 
 namespace taxidyn::structure {
@@ -38,6 +40,40 @@ const char* pointQuantityUnit(PointQuantity q) {
     case PointQuantity::AccelerationG: return "g";
   }
   return "";
+}
+
+std::string fingerprint(const ModelRequest& r) {
+  std::string f = "gears:";
+  auto num = [&](double v) {
+    appendShortest(f, v);
+    f += ',';
+  };
+  for (int g : r.gear_nodes) num(g);
+  f += "\nlift:";
+  num(r.lift_inputs);
+  f += "\ncuts:";
+  for (const CutParams& c : r.cuts) {
+    appendQuoted(f, c.name);
+    f += ',';
+    for (double v : {static_cast<double>(c.element), static_cast<double>(c.node), static_cast<double>(c.free_body),
+                     static_cast<double>(c.load), c.axis_x, c.axis_y, c.beyond ? 1.0 : 0.0, c.components ? 1.0 : 0.0})
+      num(v);
+    f += '[';
+    for (int g : c.grids) num(g);
+    f += ']';
+  }
+  f += "\nrecovery:";
+  for (Recovery x : r.recovery) num(static_cast<double>(x));
+  f += "\npoints:";
+  for (const PointParams& p : r.points) {
+    appendQuoted(f, p.name);
+    f += ',';
+    num(p.node);
+    num(p.dx);
+    num(p.dy);
+    for (PointQuantity q : p.quantities) num(static_cast<double>(q));
+  }
+  return f;
 }
 
 std::vector<int> ModalModel::flexible() const {
@@ -79,6 +115,42 @@ void ModalModel::foldLiftInputs(int extra, const std::vector<double>& weight) {
   gear_rows.conservativeResize(ng, Eigen::NoChange);
   gear_count.resize(ng);
   map_f.conservativeResize(Eigen::NoChange, ng);
+}
+
+void ModalModel::addForceComponents(int c) {
+  const int nc = channels(), n = modes(), ng = gears();
+  const bool lift = hasLift();
+  const int extra = lift ? 5 : 4;
+  // Channel c's blocks, one per new row (gear, inertia, damping, weight, lift).
+  Eigen::MatrixXd q = Eigen::MatrixXd::Zero(extra, n), v = q, a = q, f = Eigen::MatrixXd::Zero(extra, ng);
+  Eigen::VectorXd k = Eigen::VectorXd::Zero(extra), l = k;
+  f.row(0) = map_f.row(c);
+  a.row(1) = map_a.row(c);
+  v.row(2) = map_v.row(c);
+  k(3) = map_c(c);
+  if (lift) l(4) = map_l(c);
+  auto insert = [&](Eigen::MatrixXd& m, const Eigen::MatrixXd& rows) {
+    Eigen::MatrixXd out(nc + extra, m.cols());
+    out << m.topRows(c + 1), rows, m.bottomRows(nc - c - 1);
+    m = std::move(out);
+  };
+  auto insertV = [&](Eigen::VectorXd& m, const Eigen::VectorXd& rows) {
+    Eigen::VectorXd out(nc + extra);
+    out << m.head(c + 1), rows, m.tail(nc - c - 1);
+    m = std::move(out);
+  };
+  insert(map_q, q);
+  insert(map_v, v);
+  insert(map_a, a);
+  insert(map_f, f);
+  insertV(map_c, k);
+  if (lift) insertV(map_l, l);
+  const char* parts[] = {"gear", "inertia", "damping", "weight", "lift"};
+  const std::string name = channel_names[c], unit = channel_units[c];
+  for (int i = 0; i < extra; ++i) {
+    channel_names.insert(channel_names.begin() + c + 1 + i, name + "." + parts[i]);
+    channel_units.insert(channel_units.begin() + c + 1 + i, unit);
+  }
 }
 
 namespace {

@@ -7,6 +7,7 @@
 
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
+#include "taxidyn/common/text.hpp"
 
 namespace taxidyn::structure {
 
@@ -62,6 +63,49 @@ int singularDof(const Eigen::MatrixXd& a) {
 }
 
 }  // namespace
+
+std::string fingerprint(const StickParams& p) {
+  std::string f;
+  auto num = [&](double v) {
+    appendShortest(f, v);
+    f += ',';
+  };
+  auto text = [&](const std::string& t) {
+    appendQuoted(f, t);
+    f += ',';
+  };
+  f += "nodes:";
+  for (const StickNode& n : p.nodes) {
+    text(n.name);
+    num(n.x);
+    num(n.y);
+  }
+  f += "\nelements:";
+  for (const StickElement& e : p.elements) {
+    text(e.name);
+    num(e.a);
+    num(e.b);
+    num(e.ei);
+    num(e.mass_per_length);
+    num(e.gj);
+    num(e.polar_inertia);
+  }
+  f += "\nmasses:";
+  for (const LumpedMass& m : p.masses) {
+    text(m.name);
+    num(m.node);
+    num(m.mass);
+    num(m.dx);
+    num(m.dy);
+    num(m.jy);
+    num(m.jx);
+  }
+  f += "\n";
+  num(p.symmetric ? 1 : 0);
+  num(p.damping);
+  num(p.gravity);
+  return f;
+}
 
 bool hasBDofs(const StickParams& p) {
   for (const StickElement& el : p.elements) {

@@ -99,6 +99,10 @@ void TimeHistory::process(TimeHistoryState& st, int rows, stream::Chunk& modal,
   } else {
     processRk4(st, rows, modal, gear);
   }
+  st.rhs_evaluations = rhs_count_;
+  st.split_steps = split_count_;
+  st.accepted_steps = accepted_;
+  st.rejected_steps = rejected_;
 }
 
 void TimeHistory::record(int i, const Eigen::VectorXd& x, stream::Chunk& modal,

@@ -8,6 +8,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -179,21 +181,65 @@ TEST(Survive, ResumeRefusesACheckpointOfAnotherConfigOrADamagedOne) {
   EXPECT_NE(slurp(d / "stderr").find("damaged"), std::string::npos) << slurp(d / "stderr");
 }
 
+TEST(Survive, ResumeRefusesACheckpointOfTheFormerFormatVersion) {
+  // Version 4 had no work counters (version 3 no correlated rows either): its summary
+  // could not be continued. The version is the 4 bytes after the 8 of the magic; the
+  // payload's hash does not cover it.
+  const fs::path d = scratch();
+  const fs::path ck = d / "ck";
+  ASSERT_EQ(stoppedWithCheckpoint(longRun(d / "a.csv", {"--set", "motion.duration=600", "--checkpoint", ck.string(),
+                                                         "--summary", (d / "a.json").string()}),
+                                  d),
+            143);
+  std::string bytes = slurp(ck);
+  ASSERT_GT(bytes.size(), 12u);
+  const std::uint32_t v5 = 5, v4 = 4;
+  ASSERT_EQ(std::memcmp(bytes.data() + 8, &v5, 4), 0) << "version 5 written";
+  std::memcpy(bytes.data() + 8, &v4, 4);
+  std::ofstream(d / "v3", std::ios::binary) << bytes;
+  EXPECT_EQ(run(longRun(d / "a.csv", {"--set", "motion.duration=600", "--summary", (d / "a.json").string(), "--resume",
+                                       (d / "v3").string()}),
+                d),
+            2);
+  EXPECT_NE(slurp(d / "stderr").find("checkpoint format version 4; expected version 5"), std::string::npos)
+      << slurp(d / "stderr");
+}
+
+// A summary without what depends on the process that wrote it: the run facts
+// (wall_seconds, peak_rss_bytes, host). The integrator's work counters are the whole
+// run's (the checkpoint carries them), so they must match too.
+std::string summaryWithoutRunFacts(const fs::path& p) {
+  std::istringstream in(slurp(p));
+  std::string out, line;
+  while (std::getline(in, line)) {
+    bool fact = false;
+    for (const char* key : {"wall_seconds", "peak_rss_bytes", "host"})
+      fact = fact || line.rfind(std::string("  \"") + key + "\": ", 0) == 0;
+    if (!fact) out += line + "\n";
+  }
+  return out;
+}
+
 class SurviveKill : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(SurviveKill, KilledAtRandomMomentsAndResumedIsByteIdentical) {
   const std::string ext = GetParam();  // the output format, by the file's extension
   const fs::path d = scratch();
-  ASSERT_EQ(run(longRun(d / ("ref." + ext)), d), 0);
+  // With a summary: its extremes and correlated rows cross every checkpoint too.
+  ASSERT_EQ(run(longRun(d / ("ref." + ext), {"--summary", (d / "ref.json").string()}), d), 0);
   const std::string ref = slurp(d / ("ref." + ext));
+  const std::string ref_summary = summaryWithoutRunFacts(d / "ref.json");
+  ASSERT_NE(ref_summary.find("\"at_max\": {\"x\": {\"nose\": "), std::string::npos) << ref_summary;
   std::mt19937 rng(2026);
   std::uniform_int_distribution<int> delay_us(0, 200000);
   int resumed = 0;
   for (int trial = 0; trial < 20; ++trial) {
-    const fs::path out = d / ("k." + ext), ck = d / "ck";
+    const fs::path out = d / ("k." + ext), ck = d / "ck", js = d / "k.json";
     fs::remove(out);
     fs::remove(ck);
-    const std::vector<std::string> ckargs{"--checkpoint", ck.string(), "--checkpoint-every", "0"};
+    fs::remove(js);
+    const std::vector<std::string> ckargs{"--checkpoint", ck.string(), "--checkpoint-every", "0", "--summary",
+                                          js.string()};
     // Killed at a random moment, then resumed (or started again if no checkpoint yet),
     // killed again up to three times, until a run completes.
     pid_t pid = startTaxidyn(longRun(out, ckargs), d);
@@ -211,9 +257,11 @@ TEST_P(SurviveKill, KilledAtRandomMomentsAndResumedIsByteIdentical) {
       pid = startTaxidyn(longRun(out, args), d);
     }
     ASSERT_TRUE(slurp(out) == ref) << ext << " trial " << trial << ": " << slurp(d / "stderr");
+    EXPECT_EQ(summaryWithoutRunFacts(js), ref_summary) << ext << " trial " << trial;
     EXPECT_FALSE(fs::exists(ck)) << "a complete run removes its checkpoint";
   }
-  std::printf("%s: 20 trials, %d resumes from a checkpoint, every output byte-identical\n", ext.c_str(), resumed);
+  std::printf("%s: 20 trials, %d resumes from a checkpoint, every output and summary byte-identical\n", ext.c_str(),
+              resumed);
   EXPECT_GT(resumed, 10);
 }
 

@@ -137,3 +137,37 @@ TEST(StickConfig, ABadCsvRowNamesTheFileAndLine) {
     EXPECT_EQ(e.key(), "line 3.x") << e.what();
   }
 }
+
+// --set into an array of named tables: the entry by its name. The set weight reaches
+// the model (mass = weight / g exactly); the error of a wrong value names the entry by
+// its index, and an unknown name lists the names there are.
+TEST(StickConfig, OverridesReachArrayEntriesByName) {
+  const std::string text =
+      "gravity = 386.088\n[structure]\ntype = \"stick\"\n"
+      "nodes = [{name = \"A\", x = 0.0}, {name = \"B\", x = 100.0}, {name = \"C\", x = 200.0}]\n"
+      "elements = [{name = \"E1\", from = \"A\", to = \"B\", ei = 1e9, weight_per_length = 10.0},\n"
+      "            {name = \"E2\", from = \"B\", to = \"C\", ei = 2e9, weight_per_length = 10.0}]\n"
+      "masses = [{name = \"m1\", node = \"B\", weight = 500.0}, {name = \"fuel\", node = \"C\", weight = 800.0}]\n\n" +
+      gearText("nose", "node = \"A\"") + gearText("main", "node = \"C\"") + kTail;
+  const RunConfig c = parseConfig(text, "s.toml", {"structure.masses.fuel.weight=1200.0", "structure.elements.E1.ei=3e9"});
+  ASSERT_EQ(c.stick.masses.size(), 2u);
+  EXPECT_EQ(c.stick.masses[0].mass, 500.0 / 386.088);
+  EXPECT_EQ(c.stick.masses[1].mass, 1200.0 / 386.088);
+  EXPECT_EQ(c.stick.elements[0].ei, 3e9);
+  EXPECT_EQ(c.stick.elements[1].ei, 2e9);
+  try {
+    parseConfig(text, "s.toml", {"structure.masses.fuel.weight=-1.0"});
+    ADD_FAILURE() << "a negative weight was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "structure.masses[1].weight") << e.what();
+    EXPECT_NE(std::string(e.what()).find("command line"), std::string::npos) << e.what();
+  }
+  try {
+    parseConfig(text, "s.toml", {"structure.masses.fual.weight=1.0"});
+    ADD_FAILURE() << "an unknown entry was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.file(), "--set");
+    EXPECT_NE(std::string(e.what()).find("no entry named 'fual'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("names: m1, fuel"), std::string::npos) << e.what();
+  }
+}

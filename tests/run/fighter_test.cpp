@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "support/cli_helpers.hpp"
+#include "support/config_error.hpp"
 #include "support/run_helpers.hpp"
 #include "taxidyn/structure/modal_model.hpp"
 #include "taxidyn/structure/stick.hpp"
@@ -312,4 +313,70 @@ TEST(Fighter, StaticGearLoadsBalanceTheMomentAboutTheCg) {
   const double moment = nose * (170.0 - x_cg) + 2.0 * main * (446.0 - x_cg) + m.statics.lift * (446.0 - x_cg);
   EXPECT_NEAR(moment, 0.0, 1e-9 * kSprungWeight * 276.0);
   EXPECT_NEAR(nose + 2.0 * main + m.statics.lift, kSprungWeight, 1e-9 * kSprungWeight);
+}
+
+// The terms of the wing root's fs (cut components = true), each against what it must
+// be: the sum of the terms is the fs channel (1e-12 of its range); the gear term of V is
+// minus the main strut force (the gear sits on the wing: 1e-12 of its range); the weight
+// term is g times the wing's mass outboard of the cut, summed here from the config
+// (elements WE2–WE7 and the masses at W2–W7), and the lift term minus the wing's share of
+// the lift (half the fractions at W2–W7, a half-model's wing node standing for both),
+// both to 1e-9 relative and constant; at rest the inertia and damping terms are zero
+// (1e-9 of the range of fs).
+TEST(Fighter, WingRootForceSummationTermsAreItsGearInertiaWeightAndLift) {
+  const config::RunConfig cfg = half({"motion.duration=4.0"});
+  const taxidyn::testing::MemorySink out = taxidyn::testing::runToMemory(cfg);
+  const auto& st = cfg.stick;
+  auto wingNode = [&](int k) {
+    const std::string& n = st.nodes[k].name;
+    return n.size() == 2 && n[0] == 'W' && n[1] >= '2' && n[1] <= '7';
+  };
+  double mass = 0, share = 0;
+  for (const auto& e : st.elements) {
+    if (e.name.size() == 3 && e.name.rfind("WE", 0) == 0 && e.name[2] >= '2' && e.name[2] <= '7')
+      mass += e.mass_per_length * std::hypot(st.nodes[e.b].x - st.nodes[e.a].x, st.nodes[e.b].y - st.nodes[e.a].y);
+  }
+  for (const auto& lm : st.masses) {
+    if (wingNode(lm.node)) mass += lm.mass;
+  }
+  for (size_t k = 0; k < cfg.lift.nodes.size(); ++k) {
+    if (wingNode(cfg.lift.nodes[k])) share += 0.5 * cfg.lift.fractions[k];
+  }
+  const int main = out.column("main.strut_force");
+  for (const std::string cut : {"wing_root_V.fs", "wing_root_M.fs"}) {
+    const int fs = out.column(cut), gear = out.column(cut + ".gear"), inertia = out.column(cut + ".inertia"),
+              damping = out.column(cut + ".damping"), weight = out.column(cut + ".weight"),
+              lift = out.column(cut + ".lift");
+    ASSERT_GT(fs, 0);
+    ASSERT_EQ(gear, fs + 1);
+    ASSERT_EQ(lift, fs + 5);
+    double lo = 1e300, hi = -1e300, sum = 0, opposite = 0, mlo = 1e300, mhi = -1e300;
+    for (const auto& r : out.rows) {
+      lo = std::min(lo, r[fs]);
+      hi = std::max(hi, r[fs]);
+      mlo = std::min(mlo, r[main]);
+      mhi = std::max(mhi, r[main]);
+      sum = std::max(sum, std::abs(r[gear] + r[inertia] + r[damping] + r[weight] + r[lift] - r[fs]));
+      opposite = std::max(opposite, std::abs(r[gear] + r[main]));
+    }
+    EXPECT_LT(sum, 1e-12 * (hi - lo)) << cut;
+    EXPECT_LT(std::abs(out.rows[0][inertia]), 1e-9 * (hi - lo)) << cut;
+    EXPECT_LT(std::abs(out.rows[0][damping]), 1e-9 * (hi - lo)) << cut;
+    for (const auto& r : out.rows) {
+      EXPECT_EQ(r[weight], out.rows[0][weight]);
+      EXPECT_EQ(r[lift], out.rows[0][lift]);
+    }
+    if (cut == "wing_root_V.fs") {
+      EXPECT_LT(opposite, 1e-12 * (mhi - mlo));
+      EXPECT_NEAR(out.rows[0][weight], mass * st.gravity, 1e-9 * mass * st.gravity);
+      EXPECT_NEAR(out.rows[0][lift], -share * kLift, 1e-4 * kLift);  // kLift to 5 digits
+    }
+  }
+}
+
+// components = true without fs recovery: exit 2 naming the key.
+TEST(Fighter, ForceSummationTermsWithoutFsAreRefused) {
+  const ConfigError e = taxidyn::testing::configErrorOf([] { half({"output.recovery=[\"md\"]"}); });
+  EXPECT_EQ(e.key(), "cut.wing_root_M.components");
+  EXPECT_NE(e.detail().find("\"fs\" in output.recovery"), std::string::npos) << e.detail();
 }

@@ -133,7 +133,7 @@ TEST(Ride, ACheckpointTakenWhileAnExceedanceIsUnderWayResumesToTheSameSummary) {
   stream::Summary summary(sim.summaryLayout());
   ASSERT_EQ(cp.ride.size(), summary.ride().size());
   ASSERT_EQ(cp.tires.size(), summary.tires().size());
-  summary.restore(cp.stats, cp.samples, cp.events, cp.ride, cp.tires);
+  summary.restore(cp.stats, cp.samples, cp.events, cp.ride, cp.tires, cp.correlated);
   run::SimulationState st = cp.state;
   while (!sim.finished(st)) sim.advance(st, {}, &summary);
   EXPECT_EQ(summary.json(""), straight);

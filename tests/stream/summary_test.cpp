@@ -61,7 +61,7 @@ std::string jsonOf(long cut) {
   s.update(ch, &gear);
   // As a checkpoint carries it into a fresh summary of the same layout.
   stream::Summary r(layout());
-  r.restore(s.channels(), s.samples(), s.events(), s.rideStates(), s.tires());
+  r.restore(s.channels(), s.samples(), s.events(), s.rideStates(), s.tires(), s.correlated());
   chunks(cut, 9, ch, gear);
   r.update(ch, &gear);
   return r.json("");
@@ -124,7 +124,9 @@ TEST(SummaryRide, AChunkWithoutGearsLeavesTheLoadFactorsAndALayoutWithoutKindsHa
   chunks(0, 9, ch, gear);
   s.update(ch);
   const std::string j = s.json("");
-  EXPECT_NE(j.find("\"accelerations\": {}},\n  \"load_factors\": {}\n}\n"), std::string::npos) << j;
+  EXPECT_NE(j.find("\"accelerations\": {}},\n  \"load_factors\": {},\n  \"channel_order\": [\"a\", \"b\"]\n}\n"),
+            std::string::npos)
+      << j;
   EXPECT_TRUE(s.ride().empty());
 }
 
@@ -147,4 +149,141 @@ TEST(SummaryRide, UpdateDoesNotAllocate) {
   g_count = false;
   EXPECT_EQ(g_news.load(), 0);
   EXPECT_GT(s.ride()[0].count(), 1000);
+}
+
+namespace {
+
+// The correlated rows' test: "ramp" (0.5 n, rising at every sample), "osc" (a pattern of
+// 10 samples whose max 5 and min -4 come twice in it, the amplitude stepping up every
+// 30 samples: the extremes move in a few windows only, and each value of them is
+// reached more than once) and "flat" (1 at every sample: its extremes at sample 0).
+constexpr long kSamples = 200;
+double ramp(long n) { return 0.5 * static_cast<double>(n); }
+double osc(long n) {
+  const double a[] = {0, 2, 5, 1, -3, -4, 2, 5, 0, -4};
+  return a[n % 10] * static_cast<double>(1 + n / 30);
+}
+double value(int c, long n) { return c == 0 ? ramp(n) : c == 1 ? osc(n) : 1.0; }
+
+stream::SummaryLayout correlatedLayout() {
+  stream::SummaryLayout l;
+  l.names = {"ramp", "osc", "flat"};
+  l.static_values = {0.0, 0.0, 1.0};
+  l.gears = {"nose", "main"};
+  l.static_tire_forces = {1000.0, 2000.0};
+  l.tire_columns = {0, 1};
+  l.gear_position = [](int g, double t) { return 100.0 - 50.0 * g + 10.0 * t; };
+  return l;
+}
+
+// The whole run fed in windows of `rows` rows (the last one shorter).
+stream::Summary correlatedRun(int rows) {
+  stream::Summary s(correlatedLayout());
+  Chunk ch(64, 3, kDt), gear(64, 2, kDt);
+  for (long from = 0; from < kSamples; from += rows) {
+    ch.first_step = gear.first_step = from;
+    ch.rows = gear.rows = static_cast<int>(std::min<long>(rows, kSamples - from));
+    for (int i = 0; i < ch.rows; ++i) {
+      for (int c = 0; c < 3; ++c) ch.data(i, c) = value(c, from + i);
+      gear.data(i, 0) = 1000.0 + ramp(from + i);
+      gear.data(i, 1) = 2000.0 - osc(from + i);
+    }
+    s.update(ch, &gear);
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(SummaryCorrelated, TheValuesAtEachExtremeAreEveryChannelsAtItsFirstSample) {
+  const stream::Summary s = correlatedRun(7);
+  const stream::CorrelatedRows& r = s.correlated();
+  ASSERT_EQ(r.channels, 3);
+  ASSERT_EQ(r.gears, 2);
+  // The extremes and the sample of each (the first of equal values): ramp 0 at 0 and
+  // 99.5 at 199; osc (amplitude 7 from sample 180) 5·7 first at 182, −4·7 first at 185;
+  // flat 1 at sample 0 for both.
+  const long n_min[] = {0, 185, 0}, n_max[] = {199, 182, 0};
+  const double v_min[] = {0.0, -28.0, 1.0}, v_max[] = {99.5, 35.0, 1.0};
+  for (int c = 0; c < 3; ++c) {
+    const stream::ChannelStats& st = s.channels()[c];
+    EXPECT_EQ(st.min, v_min[c]) << st.name;
+    EXPECT_EQ(st.max, v_max[c]) << st.name;
+    EXPECT_EQ(st.t_min, kDt * static_cast<double>(n_min[c])) << st.name;
+    EXPECT_EQ(st.t_max, kDt * static_cast<double>(n_max[c])) << st.name;
+    for (int k = 0; k < 3; ++k) {
+      // Exact: the numbers of that row, copied.
+      EXPECT_EQ(r.valuesAtMin(c)[k], value(k, n_min[c])) << st.name << " min, channel " << k;
+      EXPECT_EQ(r.valuesAtMax(c)[k], value(k, n_max[c])) << st.name << " max, channel " << k;
+    }
+    for (int g = 0; g < 2; ++g) {
+      // x = 100 − 50 g + 10 t at the extreme's time (t = n/4: exact in binary).
+      EXPECT_EQ(r.xAtMin(c)[g], 100.0 - 50.0 * g + 10.0 * st.t_min) << st.name << " gear " << g;
+      EXPECT_EQ(r.xAtMax(c)[g], 100.0 - 50.0 * g + 10.0 * st.t_max) << st.name << " gear " << g;
+    }
+  }
+  const std::string j = s.json("");
+  EXPECT_NE(j.find("    \"ramp\": {\"static\": 0, \"min\": 0, \"t_min\": 0, \"max\": 99.5, \"t_max\": 49.75, "
+                   "\"at_min\": {\"x\": {\"nose\": 100, \"main\": 50}, \"values\": [0, 0, 1]}, "
+                   "\"at_max\": {\"x\": {\"nose\": 597.5, \"main\": 547.5}, \"values\": [99.5, -28, 1]}},\n"),
+            std::string::npos)
+      << j;
+  EXPECT_NE(j.find("    \"osc\": {\"static\": 0, \"min\": -28, \"t_min\": 46.25, \"max\": 35, \"t_max\": 45.5, "
+                   "\"at_min\": {\"x\": {\"nose\": 562.5, \"main\": 512.5}, \"values\": [92.5, -28, 1]}, "
+                   "\"at_max\": {\"x\": {\"nose\": 555, \"main\": 505}, \"values\": [91, 35, 1]}},\n"),
+            std::string::npos)
+      << j;
+  EXPECT_NE(j.find("\n  \"channel_order\": [\"ramp\", \"osc\", \"flat\"]\n}\n"), std::string::npos) << j;
+}
+
+TEST(SummaryCorrelated, WindowsOf1Or7Or64RowsGiveTheSameJson) {
+  const std::string j1 = correlatedRun(1).json("");
+  EXPECT_EQ(correlatedRun(7).json(""), j1);
+  EXPECT_EQ(correlatedRun(64).json(""), j1);
+  EXPECT_NE(j1.find("\"values\": [99.5, -28, 1]"), std::string::npos) << j1;
+}
+
+TEST(SummaryCorrelated, RestoredAtAWindowBoundaryEndsByteIdentical) {
+  const std::string whole = correlatedRun(64).json("");
+  for (long cut : {1L, 64L, 150L, 190L}) {
+    // The first `cut` samples, then a fresh summary restored from its state for the rest.
+    stream::Summary s(correlatedLayout());
+    stream::Summary r(correlatedLayout());
+    Chunk ch(kSamples, 3, kDt), gear(kSamples, 2, kDt);
+    auto feed = [&](stream::Summary& to, long from, long to_n) {
+      ch.first_step = gear.first_step = from;
+      ch.rows = gear.rows = static_cast<int>(to_n - from);
+      for (int i = 0; i < ch.rows; ++i) {
+        for (int c = 0; c < 3; ++c) ch.data(i, c) = value(c, from + i);
+        gear.data(i, 0) = 1000.0 + ramp(from + i);
+        gear.data(i, 1) = 2000.0 - osc(from + i);
+      }
+      to.update(ch, &gear);
+    };
+    feed(s, 0, cut);
+    r.restore(s.channels(), s.samples(), s.events(), s.rideStates(), s.tires(), s.correlated());
+    feed(r, cut, kSamples);
+    EXPECT_EQ(r.json(""), whole) << "cut at sample " << cut;
+  }
+}
+
+TEST(SummaryCorrelated, UpdateWithEveryChannelRisingDoesNotAllocate) {
+  using taxidyn::testing::g_count;
+  using taxidyn::testing::g_news;
+  // Every channel's max moves in every window: the rows are copied at each update.
+  stream::Summary s(correlatedLayout());
+  Chunk ch(16, 3, kDt), gear(16, 2, kDt);
+  ch.rows = gear.rows = 16;
+  g_news = 0;
+  g_count = true;
+  for (long w = 0; w < 500; ++w) {
+    ch.first_step = gear.first_step = 16 * w;
+    for (int i = 0; i < 16; ++i) {
+      for (int c = 0; c < 3; ++c) ch.data(i, c) = static_cast<double>(16 * w + i + c);
+    }
+    s.update(ch, &gear);
+  }
+  g_count = false;
+  EXPECT_EQ(g_news.load(), 0);
+  EXPECT_EQ(s.correlated().valuesAtMax(0)[2], 16.0 * 500 - 1 + 2);  // the last sample's
 }

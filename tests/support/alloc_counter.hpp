@@ -10,8 +10,9 @@
 //
 // This header DEFINES the replacement global operator new and operator delete, which
 // may be defined only once in a program: include it in exactly one .cpp of a test
-// executable (today tests/run/hybrid_test.cpp in test_run and tests/stream/sink_test.cpp
-// in test_stream). A second includer in the same executable fails to link with a
+// executable (today tests/run/hybrid_test.cpp in test_run, tests/stream/sink_test.cpp
+// in test_stream, tests/runway/iso8608_test.cpp in test_runway and
+// tests/synth/interval_response_test.cpp in test_synth). A second includer in the same executable fails to link with a
 // multiple definition of operator new.
 // Other files of the same executable read the counters through alloc_counts.hpp.
 #include <cstddef>

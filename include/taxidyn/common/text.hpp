@@ -1,6 +1,8 @@
 #pragma once
 // Small text helpers shared by the readers of configs, overrides, profiles and the
 // FE solvers' files.
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -28,5 +30,24 @@ Parsed parseNumber(std::string_view s, double& out);
 // A field as messages show it: control characters escaped (\xNN), cut after about 40
 // bytes (at a character boundary).
 std::string shown(std::string_view field);
+
+// `s` as a quoted string that is both a JSON string and a TOML basic string: quotes and
+// backslashes escaped, control characters (and DEL) as \u00XX; other bytes (UTF-8) as
+// they are. The one escaper of every JSON and TOML text taxidyn writes.
+std::string quote(std::string_view s);
+void appendQuoted(std::string& out, std::string_view s);
+// A list of them: ["a", "b"].
+std::string quotedList(const std::vector<std::string>& v);
+
+// A hash as 16 lowercase hex digits (how summaries and sweeps record it).
+std::string hex16(std::uint64_t h);
+
+// 64-bit FNV-1a of `n` bytes, continuing from `h` (the offset basis by default): the
+// hash of config texts, checkpoints and sweeps.
+inline std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ULL) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ULL;
+  return h;
+}
 
 }  // namespace taxidyn

@@ -13,7 +13,8 @@
 namespace taxidyn::run {
 
 // 2: the summary's event counts. 3: its ride statistics and tire-force extremes.
-inline constexpr std::uint32_t kCheckpointVersion = 3;
+// 4: its correlated rows (every channel and gear position at each channel's extremes).
+inline constexpr std::uint32_t kCheckpointVersion = 5;
 
 struct Checkpoint {
   std::uint64_t config_hash = 0;             // of the config text and its overrides
@@ -23,6 +24,7 @@ struct Checkpoint {
   std::vector<stream::EventCount> events;    // the summary's event counts so far
   std::vector<stream::ExceedanceState> ride; // its ride statistics (an exceedance under way included)
   std::vector<stream::ChannelStats> tires;   // its tire-force extremes per gear
+  stream::CorrelatedRows correlated;         // its correlated rows (none without a summary)
   std::vector<stream::SinkPosition> sinks;   // how far each sink had written
 };
 

@@ -2,6 +2,7 @@
 // The model built from a config and the loop that drives the stream:
 // time history → loads → summary and sinks, one window at a time.
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -28,8 +29,38 @@ struct Model {
   // An imported model's grids and lumped masses (for a save); null for a stick model.
   std::shared_ptr<const structure::GridModel> grids;
 };
-// Throws ConfigError (file = cfg.file) when the model cannot be built.
-Model buildModel(const config::RunConfig& cfg);
+// Mode shapes of stick models by their params' fingerprint: one eigensolution per
+// structure in a process, shared by every run of it (a sweep's cases that do not change
+// the structure). Not thread-safe; a forked process inherits what is in it.
+// An imported structure's model (read from its files once per key: the files' names,
+// sizes and modification times, the import's settings and the run's request) is kept
+// too, with its grids.
+class ModeCache {
+ public:
+  // The shapes of `p`, solved on the first call for its fingerprint.
+  std::shared_ptr<const structure::ModeShapes> get(const structure::StickParams& p);
+  int solved() const { return solved_; }   // eigensolutions computed, imports read [-]
+  int hits() const { return hits_; }       // calls answered from the cache [-]
+
+  struct Imported {
+    structure::ModalModel modes;
+    std::shared_ptr<const structure::GridModel> grids;
+    std::string note;
+  };
+  // The imported model under `key`, made by `read` on the first call.
+  const Imported& imported(const std::string& key, const std::function<Imported()>& read);
+
+ private:
+  std::map<std::string, std::shared_ptr<const structure::ModeShapes>> shapes_;
+  std::map<std::string, Imported> imported_;
+  int solved_ = 0, hits_ = 0;
+};
+
+// Throws ConfigError (file = cfg.file) when the model cannot be built. With a cache, a
+// stick model's modes and an imported model come from it.
+Model buildModel(const config::RunConfig& cfg, ModeCache* cache = nullptr);
+// What a cache keys the config's structure by: two configs with the same key share it.
+std::string modelKey(const config::RunConfig& cfg);
 
 // Writes the model of `model` in the neutral modal format (import/modal_file.hpp):
 // its modes, grids, shapes and every channel's recovery map.
@@ -85,7 +116,10 @@ class Simulation {
   // Counters so far (steps and rows of this process's windows), with the given wall time.
   RunStats stats(double wall_seconds) const;
   // A resumed run: the rows its outputs already held.
-  void resumeCounters(long output_rows) { output_rows_ = output_rows; }
+  void resumeCounters(long output_rows, const timehist::TimeHistoryState& th) {
+    output_rows_ = output_rows;
+    th_.restoreCounters(th);
+  }
   bool finished(const SimulationState& st) const { return st.th.step >= n_samples_; }
   // Logs the statics' warnings (a static stroke above 90 % of the stroke) as events at
   // t = 0 and counts them in `summary` if there is one: once per run, not on a resume.

@@ -138,6 +138,23 @@ class F64Sink : public Sink {
   double dt_ = NAN;                 // step between rows [time]; NaN until known
 };
 
+// No output (a sweep's case without its history): counts the rows it is given, so that
+// a run's positions and checkpoints work as with a file.
+class DiscardSink : public Sink {
+ public:
+  void begin(const std::vector<std::string>&) override { rows_ = 0; }
+  void write(const Chunk& chunk, int stride) override {
+    for (int i = chunk.firstRowOf(stride); i < chunk.rows; i += stride) ++rows_;
+  }
+  void finish() override {}
+  void abandon() noexcept override {}
+  SinkPosition flushedPosition() override { return {rows_, 0}; }
+  void resume(const std::vector<std::string>&, const SinkPosition& pos) override { rows_ = pos.rows; }
+
+ private:
+  long rows_ = 0;
+};
+
 // The sink for `format`: "csv", "f64", or "auto" (f64 when `path` ends in ".f64", else
 // csv). Throws std::invalid_argument for any other format.
 std::unique_ptr<Sink> makeSink(const std::string& path, const std::string& format);

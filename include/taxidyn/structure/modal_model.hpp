@@ -58,6 +58,12 @@ struct ModalModel {
   // half-model's off-plane node stands for two), 0 for a gear without lift. Folds them
   // into lift_row and map_l and removes the extra inputs, so that gears() counts gears.
   void foldLiftInputs(int extra, const std::vector<double>& weight);
+  // The terms of a force-summation channel c as channels of their own, inserted after
+  // it: <name>.gear (A_f·F, the gears' forces on the free body), .inertia (A_a·q̈, its
+  // inertial forces), .damping (A_v·q̇, the modal damping forces at its DOFs), .weight
+  // (c, its weight) and, with a lift, .lift (its share of the lift). They sum to the
+  // channel; any producer's fs channel splits so, since these are its map's blocks.
+  void addForceComponents(int c);
 };
 
 // Mode shapes of the whole structure (dofs × modes): constructed rigid modes

@@ -31,6 +31,9 @@ struct CutParams {
   double axis_x = 1, axis_y = 0;
   bool beyond = true;
   std::vector<int> grids;
+  // Also output the terms of the fs channel as channels of their own (ModalModel::
+  // addForceComponents): <name>.fs.gear, .inertia, .damping, .weight, .lift.
+  bool components = false;
 };
 
 // Point quantities: w, ẅ, ẅ/g (0 at rest; elastic motion included).
@@ -57,5 +60,10 @@ struct ModelRequest {
   std::vector<Recovery> recovery{Recovery::ModeDisplacement, Recovery::ForceSummation};
   std::vector<PointParams> points;
 };
+
+// Every field of a request as text (shortest round-trip numbers): two requests with the
+// same fingerprint ask a producer for the same rows and maps. A field added to the
+// request (or to its cuts and points) must be added here.
+std::string fingerprint(const ModelRequest& r);
 
 }  // namespace taxidyn::structure

@@ -47,6 +47,10 @@ struct StickParams {
 // Whether the model of `p` carries b DOFs (an element off the x axis, or a lumped
 // mass with a lateral arm or roll inertia), and how many DOFs it has.
 bool hasBDofs(const StickParams& p);
+// Every field of `p` but its key, as text (shortest round-trip numbers): two params with
+// the same fingerprint build the same model (a cache of modes is keyed by it). A field
+// added to the params must be added here.
+std::string fingerprint(const StickParams& p);
 int stickDofs(const StickParams& p);
 
 // Degrees of freedom of a node: w (up), a = ∂w/∂x, b = ∂w/∂y.

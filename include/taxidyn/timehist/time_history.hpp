@@ -29,6 +29,9 @@ struct TimeHistoryState {
   bool fsal = false;      // k.col(6) is f at the step's end on the next step's pieces
   Eigen::VectorXd x0;     // state at t0
   Eigen::MatrixXd k;      // n × 7 stage derivatives of the current step
+  // The work done so far (TimeHistory's counters after the last window), so that a
+  // resumed run's summary counts the whole run's.
+  long rhs_evaluations = 0, split_steps = 0, accepted_steps = 0, rejected_steps = 0;
 };
 
 // The time integrator: classical RK4 at the output step, or Dormand–Prince 5(4) with
@@ -96,6 +99,13 @@ class TimeHistory {
   // Adaptive scheme: accepted and rejected steps.
   long acceptedSteps() const { return accepted_; }
   long rejectedSteps() const { return rejected_; }
+  // The counters continue from a state's (a resumed run).
+  void restoreCounters(const TimeHistoryState& st) {
+    rhs_count_ = st.rhs_evaluations;
+    split_count_ = st.split_steps;
+    accepted_ = st.accepted_steps;
+    rejected_ = st.rejected_steps;
+  }
 
   // Events of the accepted steps since the last clearEvents(), in step order (a step
   // of the adaptive scheme may end after the last sample of the window). The buffer is

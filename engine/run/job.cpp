@@ -1,0 +1,235 @@
+#include "taxidyn/run/job.hpp"
+
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <variant>
+
+#include "taxidyn/common/atomic_file.hpp"
+#include "taxidyn/common/error.hpp"
+#include "taxidyn/common/format.hpp"
+#include "taxidyn/common/text.hpp"
+#include "taxidyn/config/config.hpp"
+#include "taxidyn/run/checkpoint.hpp"
+#include "taxidyn/run/driver.hpp"
+#include "taxidyn/run/simulation.hpp"
+#include "taxidyn/stream/sink.hpp"
+#include "taxidyn/stream/summary.hpp"
+
+#ifndef TAXIDYN_VERSION
+#define TAXIDYN_VERSION "unknown"
+#endif
+
+namespace taxidyn::run {
+
+const char* version() { return TAXIDYN_VERSION; }
+
+namespace {
+
+// Percent of simulated time and ETA on stderr, only when it is a terminal.
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled && ::isatty(2)) {}
+  void operator()(double t, double duration) {
+    if (!enabled_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < std::chrono::milliseconds(100) && t < duration) return;
+    last_ = now;
+    const double frac = duration > 0 ? t / duration : 1.0;
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    const double eta = frac > 0 ? elapsed * (1.0 - frac) / frac : 0.0;
+    std::fprintf(stderr, "\r%5.1f%%  t = %.3f  ETA %.1f s   ", 100.0 * frac, t, eta);
+    shown_ = true;
+  }
+  ~ProgressBar() {
+    if (shown_) std::fputc('\n', stderr);
+  }
+
+ private:
+  bool enabled_;
+  bool shown_ = false;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last_{};
+};
+
+// How a run ended, for the summary: complete, or why and where it stopped.
+struct Ending {
+  bool complete = true;
+  std::string reason;      // "interrupted by signal N", the fault's message
+  double valid_until = 0;  // time of the last sample in the outputs [time]
+};
+
+// The run's inputs: what it was run with, so that its results can be traced and
+// reproduced (a sweep's case is its base config and overrides).
+std::string inputsJson(const JobOptions& o, const config::RunConfig& cfg) {
+  std::string f = "  \"inputs\": {\n    \"config\": " + quote(o.config) + ",\n";
+  f += "    \"config_hash\": \"" + hex16(configHash(o.config, o.sets)) + "\",\n";
+  f += "    \"overrides\": " + quotedList(o.sets) + ",\n";
+  // The realization of every random runway feature.
+  std::string seeds;
+  for (const auto& feature : cfg.runway) {
+    if (const auto* iso = std::get_if<runway::Iso8608Params>(&feature.params)) {
+      seeds += std::string(seeds.empty() ? "" : ", ") + quote("runway." + feature.name + ".seed") + ": " +
+               std::to_string(iso->seed);
+    }
+  }
+  f += "    \"seeds\": {" + seeds + "},\n";
+  f += std::string("    \"version\": \"") + version() + "\"\n  }";
+  return f;
+}
+
+// How it was run: the method and its settings, and what the run took.
+std::string methodJson(const config::RunConfig& cfg, const Simulation& sim, const RunStats& st) {
+  std::string f;
+  auto num = [&](const char* k, double v) { f += std::string(",\n  \"") + k + "\": " + shortest(v); };
+  f += std::string("  \"method\": \"") + config::methodName(cfg.analysis.method) + "\"";
+  num("th_modes", cfg.analysis.th_modes);
+  if (cfg.analysis.method == config::Method::Hybrid) {
+    num("fd_modes", cfg.analysis.fd_modes);
+    f += std::string(",\n  \"synth\": \"") + synth::backendName(sim.synthBackend()) + "\"";
+    num("window", sim.window());
+  }
+  f += std::string(",\n  \"integrator\": \"") + config::integratorName(cfg.analysis.integrator) + "\"";
+  if (cfg.analysis.integrator == config::Integrator::Dopri5) num("tolerance", sim.tolerance());
+  num("dt", cfg.analysis.dt);
+  num("output_dt", cfg.analysis.output_dt);
+  num("duration", cfg.motion.duration);
+  num("steps", static_cast<double>(st.steps));
+  num("output_rows", static_cast<double>(st.output_rows));
+  num("rhs_evaluations", static_cast<double>(st.rhs_evaluations));
+  if (cfg.analysis.integrator == config::Integrator::Dopri5) {
+    num("accepted_steps", static_cast<double>(st.accepted_steps));
+    num("rejected_steps", static_cast<double>(st.rejected_steps));
+  }
+  num("split_steps", static_cast<double>(st.split_steps));
+  return f;
+}
+
+// What depends on where and when it ran: wall time, peak memory, host.
+std::string runFactsJson(const RunStats& st) {
+  char host[256] = "";
+  if (::gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
+  return "  \"wall_seconds\": " + shortest(st.wall_seconds) + ",\n  \"peak_rss_bytes\": " +
+         std::to_string(st.peak_rss_bytes) + ",\n  \"host\": " + quote(host);
+}
+
+std::string endingJson(const Ending& end) {
+  std::string f = std::string("  \"complete\": ") + (end.complete ? "true" : "false");
+  if (!end.complete) {
+    f += ",\n  \"stopped\": " + quote(end.reason);
+    if (end.valid_until >= 0) f += ",\n  \"valid_until\": " + shortest(end.valid_until);  // absent: no row written
+  }
+  return f;
+}
+
+}  // namespace
+
+int runJob(const JobOptions& o) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
+  const Model model = buildModel(cfg, o.cache);
+  Simulation sim(model);
+  if (cfg.analysis.method == config::Method::Hybrid) {
+    spdlog::info("{}: hybrid, {}-mode time history, {}-mode synthesis ({}, window {}), dt = {}, {} steps, {} channels",
+                 cfg.file, cfg.analysis.th_modes, cfg.analysis.fd_modes,
+                 synth::backendName(sim.synthBackend()), sim.window(), shortest(cfg.analysis.dt), sim.totalSteps(),
+                 sim.channelNames().size());
+  } else {
+    spdlog::info("{}: time history with {} modes, dt = {}, {} steps, {} channels", cfg.file,
+                 cfg.analysis.th_modes, shortest(cfg.analysis.dt), sim.totalSteps(),
+                 sim.channelNames().size());
+  }
+  DriveOptions opt;
+  opt.checkpoint = o.checkpoint;
+  opt.checkpoint_every = o.checkpoint_every;
+  opt.config_hash = configHash(o.config, o.sets);
+  opt.stop = o.stop;
+
+  const std::unique_ptr<stream::Sink> out =
+      o.output.empty() ? std::make_unique<stream::DiscardSink>() : stream::makeSink(o.output, o.format);
+  if (auto* f64 = dynamic_cast<stream::F64Sink*>(out.get())) f64->setUnits(sim.channelUnits());
+  const std::vector<stream::Sink*> sinks{out.get()};
+  // The summary's extremes need every sample's channels, which a run without one does
+  // not compute (only the output rows).
+  stream::Summary summary(sim.summaryLayout());
+  stream::Summary* const kept = o.summary.empty() ? nullptr : &summary;
+  SimulationState st;
+  if (!o.resume.empty()) {
+    // Continue a checkpointed run: its state, its summary, its outputs cut to match.
+    const Checkpoint cp = readCheckpoint(o.resume, opt.config_hash);
+    sim.checkState(cp.state, o.resume);
+    if (cp.sinks.size() != sinks.size() || (!cp.stats.empty() && cp.stats.size() != sim.channelNames().size()) ||
+        (!cp.stats.empty() && (cp.ride.size() != summary.ride().size() || cp.tires.size() != summary.tires().size() ||
+                               !cp.correlated.fits(summary.correlated().channels, summary.correlated().gears)))) {
+      throw ConfigError(o.resume, "", "checkpoint of a run with other outputs; expected the same outputs");
+    }
+    if (kept && cp.stats.empty()) {
+      throw ConfigError(o.resume, "",
+                        "checkpoint of a run without --summary, so the extremes before it are unknown; "
+                        "expected --summary on the run that wrote the checkpoint too");
+    }
+    st = cp.state;
+    if (kept) summary.restore(cp.stats, cp.samples, cp.events, cp.ride, cp.tires, cp.correlated);
+    sim.resumeCounters(cp.sinks.front().rows, cp.state.th);
+    for (size_t i = 0; i < sinks.size(); ++i) sinks[i]->resume(sim.channelNames(), cp.sinks[i]);
+    spdlog::info("resuming {} at t = {}", o.resume, shortest(static_cast<double>(st.th.step) * cfg.analysis.dt));
+  } else {
+    st = sim.initialState();
+    for (stream::Sink* s : sinks) s->begin(sim.channelNames());
+    sim.reportStaticEvents(kept);  // a resumed run has them in its checkpoint's counts
+  }
+
+  Ending end;
+  // The time of the last row the outputs hold (every complete window).
+  auto lastWritten = [&]() {
+    long rows = 0;
+    try {
+      rows = sinks.front()->flushedPosition().rows;
+    } catch (const IoError&) {
+    }
+    return static_cast<double>(rows - 1) * cfg.analysis.output_dt;
+  };
+  auto finishSummary = [&]() {
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    const RunStats rs = sim.stats(wall);
+    const std::string head = endingJson(end) + ",\n" + inputsJson(o, cfg) + ",\n" + methodJson(cfg, sim, rs);
+    if (o.facts.empty()) {
+      if (!o.summary.empty()) writeFileAtomically(o.summary, {summary.json(head + ",\n" + runFactsJson(rs))}, "the summary");
+    } else {
+      if (!o.summary.empty()) writeFileAtomically(o.summary, {summary.json(head)}, "the summary");
+      writeFileAtomically(o.facts, {"{\n" + endingJson(end) + ",\n" + runFactsJson(rs) + "\n}\n"}, "the run facts");
+    }
+    return rs;
+  };
+  Outcome outcome;
+  try {
+    ProgressBar bar(o.progress);
+    opt.progress = [&](double t, double d) { bar(t, d); };
+    outcome = drive(sim, st, sinks, kept, opt);
+  } catch (const NumericalError& e) {
+    // Keep every complete window, say where it stops, and report the fault.
+    end = {false, e.what(), lastWritten()};
+    for (stream::Sink* s : sinks) s->abandon();
+    finishSummary();
+    throw;
+  }
+  if (outcome == Outcome::Stopped) {
+    const int sig = o.stop ? static_cast<int>(*o.stop) : 0;
+    end = {false, "interrupted by signal " + std::to_string(sig), lastWritten()};
+    for (stream::Sink* s : sinks) s->abandon();
+    finishSummary();
+    spdlog::warn("interrupted at t = {}{}", shortest(end.valid_until),
+                 o.checkpoint.empty() ? "" : "; checkpoint " + o.checkpoint);
+    return sig == SIGINT ? 130 : 143;
+  }
+  const RunStats rs = finishSummary();
+  spdlog::info("done: {} steps in {:.3f} s, peak RSS {:.1f} MB", rs.steps, rs.wall_seconds,
+               rs.peak_rss_bytes / 1048576.0);
+  return 0;
+}
+
+}  // namespace taxidyn::run
