@@ -686,9 +686,8 @@ int wholeMultiple(TableReader& r, const char* key, double value, const char* bas
 AnalysisParams readAnalysis(TableReader& root, int dofs, const timehist::MotionParams& motion) {
   AnalysisParams a;
   TableReader r = root.optionalTable("analysis", "a table [analysis]");
-  const Method methods[] = {Method::TimeHistory, Method::Hybrid};
-  a.method = methods[r.choice("method", {methodName(methods[0]), methodName(methods[1])},
-                              a.method == methods[0] ? 0 : 1)];
+  const Method methods[] = {Method::TimeHistory, Method::Hybrid, Method::Iterative};
+  a.method = methods[r.choice("method", {methodName(methods[0]), methodName(methods[1]), methodName(methods[2])}, 1)];
   a.th_modes = r.integer("th_modes", 2, dofs, "a mode count", a.th_modes);
   a.fd_modes = r.integer("fd_modes", 2, dofs, "a mode count", a.fd_modes);
   a.dt = r.real("dt", kPositiveTime, a.dt);
@@ -734,6 +733,25 @@ AnalysisParams readAnalysis(TableReader& root, int dofs, const timehist::MotionP
   std::vector<std::size_t> picked = r.choices("stop_on", stop_names, {});
   std::sort(picked.begin(), picked.end());
   for (std::size_t i : picked) a.stop_on.push_back(stops[i]);
+  const bool iterative = a.method == Method::Iterative;
+  for (const char* key : {"iteration_tolerance", "max_iterations", "nonconvergence"}) {
+    if (!iterative && r.has(key))
+      r.fail(key, r.seen(key, 0.0), "only with method = \"iterative\"");
+  }
+  if (iterative) {
+    a.iteration_tolerance = r.real("iteration_tolerance", {Sign::Positive, "-"}, a.iteration_tolerance);
+    if (a.iteration_tolerance >= 1e-1 || a.iteration_tolerance < 1e-13)
+      r.fail("iteration_tolerance", r.seen("iteration_tolerance", a.iteration_tolerance),
+             "a relative tolerance 1e-13 <= iteration_tolerance < 0.1 (of the static strut force)");
+    a.max_iterations = r.integer("max_iterations", 1, 1000, "an iteration count", a.max_iterations);
+    a.stop_unconverged = r.choice("nonconvergence", {"stop", "warn"}, 0) == 0;
+    if (a.fd_stride != 1)
+      r.fail("fd_dt", r.seen("fd_dt", a.fd_dt),
+             "fd_dt = dt with method = \"iterative\" (the time history sees the synthesis at every step)");
+  }
+  if (r.has("decoupling_estimate") && a.method != Method::Hybrid)
+    r.fail("decoupling_estimate", r.seen("decoupling_estimate", 0.0), "only with method = \"hybrid\"");
+  a.decoupling_estimate = r.boolean("decoupling_estimate", a.decoupling_estimate) && a.method == Method::Hybrid;
   r.finish();
   return a;
 }
@@ -990,7 +1008,13 @@ structure::ModelRequest RunConfig::request() const {
   return r;
 }
 
-const char* methodName(Method m) { return m == Method::Hybrid ? "hybrid" : "time-history"; }
+const char* methodName(Method m) {
+  switch (m) {
+    case Method::Hybrid: return "hybrid";
+    case Method::Iterative: return "iterative";
+    default: return "time-history";
+  }
+}
 
 const char* integratorName(Integrator i) { return i == Integrator::Rk4 ? "rk4" : "dopri5"; }
 

@@ -145,9 +145,9 @@ std::uint64_t configHash(const std::string& config_path, const std::vector<std::
   return h;
 }
 
-void writeCheckpoint(const std::string& path, const Checkpoint& cp) {
-  Writer w;
-  const timehist::TimeHistoryState& th = cp.state.th;
+namespace {
+
+void putTimeHistory(Writer& w, const timehist::TimeHistoryState& th) {
   w.put<std::int64_t>(th.step);
   w.matrix(th.x);
   w.put(th.t0);
@@ -157,11 +157,41 @@ void writeCheckpoint(const std::string& path, const Checkpoint& cp) {
   w.matrix(th.x0);
   w.matrix(th.k);
   for (long c : {th.rhs_evaluations, th.split_steps, th.accepted_steps, th.rejected_steps}) w.put<std::int64_t>(c);
+}
+
+timehist::TimeHistoryState getTimeHistory(Reader& r) {
+  timehist::TimeHistoryState th;
+  th.step = r.get<std::int64_t>();
+  th.x = r.matrix();
+  th.t0 = r.get<double>();
+  th.h = r.get<double>();
+  th.h_next = r.get<double>();
+  th.fsal = r.get<std::uint8_t>() != 0;
+  th.x0 = r.matrix();
+  th.k = r.matrix();
+  for (long* c : {&th.rhs_evaluations, &th.split_steps, &th.accepted_steps, &th.rejected_steps})
+    *c = static_cast<long>(r.get<std::int64_t>());
+  return th;
+}
+
+}  // namespace
+
+void writeCheckpoint(const std::string& path, const Checkpoint& cp) {
+  Writer w;
+  putTimeHistory(w, cp.state.th);
   const synth::SynthState& sy = cp.state.synth;
   w.put<std::int64_t>(sy.step);
   w.matrix(sy.x);
   w.matrix(sy.f);
   w.matrix(sy.tail);
+  const CouplingState& cs = cp.state.coupling;
+  w.put<std::int64_t>(cs.hi.step);
+  w.matrix(cs.hi.x);
+  w.matrix(cs.hi.u);
+  putTimeHistory(w, cs.shadow);
+  putValues(w, cs.decoupling);
+  w.put(cs.failed_at);
+  for (long c : {cs.windows, cs.iterations, cs.most_iterations, cs.unconverged}) w.put<std::int64_t>(c);
   putStats(w, cp.stats);
   w.put<std::int64_t>(cp.samples);
   w.put<std::int64_t>(static_cast<std::int64_t>(cp.events.size()));
@@ -235,22 +265,21 @@ Checkpoint readCheckpoint(const std::string& path, std::uint64_t expected_hash) 
   if (fnv1a(payload.data(), payload.size()) != hash) head.damaged();
 
   Reader r(payload, path);
-  timehist::TimeHistoryState& th = cp.state.th;
-  th.step = r.get<std::int64_t>();
-  th.x = r.matrix();
-  th.t0 = r.get<double>();
-  th.h = r.get<double>();
-  th.h_next = r.get<double>();
-  th.fsal = r.get<std::uint8_t>() != 0;
-  th.x0 = r.matrix();
-  th.k = r.matrix();
-  for (long* c : {&th.rhs_evaluations, &th.split_steps, &th.accepted_steps, &th.rejected_steps})
-    *c = static_cast<long>(r.get<std::int64_t>());
+  cp.state.th = getTimeHistory(r);
   synth::SynthState& sy = cp.state.synth;
   sy.step = r.get<std::int64_t>();
   sy.x = r.matrix();
   sy.f = r.matrix();
   sy.tail = r.matrix();
+  CouplingState& cs = cp.state.coupling;
+  cs.hi.step = r.get<std::int64_t>();
+  cs.hi.x = r.matrix();
+  cs.hi.u = r.matrix();
+  cs.shadow = getTimeHistory(r);
+  cs.decoupling = getValues(r, payload.size());
+  cs.failed_at = r.get<double>();
+  for (long* c : {&cs.windows, &cs.iterations, &cs.most_iterations, &cs.unconverged})
+    *c = static_cast<long>(r.get<std::int64_t>());
   cp.stats = getStats(r, payload.size());
   cp.samples = r.get<std::int64_t>();
   const auto events = r.get<std::int64_t>();

@@ -88,10 +88,27 @@ std::string methodJson(const config::RunConfig& cfg, const Simulation& sim, cons
   auto num = [&](const char* k, double v) { f += std::string(",\n  \"") + k + "\": " + shortest(v); };
   f += std::string("  \"method\": \"") + config::methodName(cfg.analysis.method) + "\"";
   num("th_modes", cfg.analysis.th_modes);
-  if (cfg.analysis.method == config::Method::Hybrid) {
+  if (cfg.analysis.synthesizes()) {
     num("fd_modes", cfg.analysis.fd_modes);
     f += std::string(",\n  \"synth\": \"") + synth::backendName(sim.synthBackend()) + "\"";
     num("window", sim.window());
+  }
+  if (cfg.analysis.method == config::Method::Iterative) {
+    num("iteration_tolerance", cfg.analysis.iteration_tolerance);
+    num("max_iterations", cfg.analysis.max_iterations);
+    // Time-history passes per window.
+    const double mean = st.windows > 0 ? static_cast<double>(st.iterations) / static_cast<double>(st.windows) : 0.0;
+    f += ",\n  \"iterations\": {\"windows\": " + std::to_string(st.windows) + ", \"mean\": " + shortest(mean) +
+         ", \"max\": " + std::to_string(st.most_iterations) + ", \"unconverged\": " + std::to_string(st.unconverged) + "}";
+  }
+  if (!st.decoupling.empty()) {
+    // The first correction of the iterative method, per gear: the largest change of the
+    // strut force [force], an estimate of this run's decoupling error.
+    f += ",\n  \"decoupling_estimate\": {";
+    for (size_t g = 0; g < st.decoupling.size(); ++g)
+      f += (g ? ", " : "") + quote(cfg.gears[g].name) + ": " + shortest(st.decoupling[g]);
+    f += "}";
+    if (st.decoupling_failed_at >= 0) num("decoupling_estimate_until", st.decoupling_failed_at);
   }
   f += std::string(",\n  \"integrator\": \"") + config::integratorName(cfg.analysis.integrator) + "\"";
   if (cfg.analysis.integrator == config::Integrator::Dopri5) num("tolerance", sim.tolerance());
@@ -133,9 +150,9 @@ int runJob(const JobOptions& o) {
   const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
   const Model model = buildModel(cfg, o.cache);
   Simulation sim(model);
-  if (cfg.analysis.method == config::Method::Hybrid) {
-    spdlog::info("{}: hybrid, {}-mode time history, {}-mode synthesis ({}, window {}), dt = {}, {} steps, {} channels",
-                 cfg.file, cfg.analysis.th_modes, cfg.analysis.fd_modes,
+  if (cfg.analysis.synthesizes()) {
+    spdlog::info("{}: {}, {}-mode time history, {}-mode synthesis ({}, window {}), dt = {}, {} steps, {} channels",
+                 cfg.file, config::methodName(cfg.analysis.method), cfg.analysis.th_modes, cfg.analysis.fd_modes,
                  synth::backendName(sim.synthBackend()), sim.window(), shortest(cfg.analysis.dt), sim.totalSteps(),
                  sim.channelNames().size());
   } else {
@@ -174,7 +191,7 @@ int runJob(const JobOptions& o) {
     }
     st = cp.state;
     if (kept) summary.restore(cp.stats, cp.samples, cp.events, cp.ride, cp.tires, cp.correlated);
-    sim.resumeCounters(cp.sinks.front().rows, cp.state.th);
+    sim.resumeCounters(cp.sinks.front().rows, cp.state);
     for (size_t i = 0; i < sinks.size(); ++i) sinks[i]->resume(sim.channelNames(), cp.sinks[i]);
     spdlog::info("resuming {} at t = {}", o.resume, shortest(static_cast<double>(st.th.step) * cfg.analysis.dt));
   } else {

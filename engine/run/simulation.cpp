@@ -180,7 +180,7 @@ Model buildModel(const config::RunConfig& cfg, ModeCache* cache) {
                             std::to_string(nr) + " rigid-body modes");
     for (const char* key : {"th_modes", "fd_modes"}) {
       const int v = std::string(key) == "th_modes" ? cfg.analysis.th_modes : cfg.analysis.fd_modes;
-      if (v > m.modes.modes() && (key[0] == 't' || cfg.analysis.method == config::Method::Hybrid))
+      if (v > m.modes.modes() && (key[0] == 't' || cfg.analysis.synthesizes()))
         throw ConfigError("", std::string("analysis.") + key,
                           "got " + std::to_string(v) + "; expected at most the model's " +
                               std::to_string(m.modes.modes()) + " modes");
@@ -192,7 +192,11 @@ Model buildModel(const config::RunConfig& cfg, ModeCache* cache) {
       m.tracks.emplace_back(cfg.runway, cfg.gears[g].y);
       heights.push_back(m.tracks.back().height(x0[g]));
     }
-    m.statics = statics::solveStatics(m.modes.truncated(cfg.analysis.th_modes), cfg.gears, heights,
+    // The iterative hybrid couples every load mode with the gears: its statics are theirs.
+    const int static_modes = cfg.analysis.method == config::Method::Iterative
+                                 ? std::max(cfg.analysis.th_modes, cfg.analysis.fd_modes)
+                                 : cfg.analysis.th_modes;
+    m.statics = statics::solveStatics(m.modes.truncated(static_modes), cfg.gears, heights,
                                       timehist::Lift(cfg.lift).force(cfg.motion.speed));
   } catch (const ConfigError& e) {
     if (!e.file().empty()) throw;
@@ -266,6 +270,7 @@ constexpr double kDirectTolerance = 1e-8, kHybridTolerance = 1e-7;
 
 double toleranceInUse(const config::AnalysisParams& a) {
   if (a.tolerance > 0) return a.tolerance;
+  // The iterative hybrid is after the direct method's accuracy: its tolerance.
   return a.method == config::Method::Hybrid ? kHybridTolerance : kDirectTolerance;
 }
 
@@ -327,7 +332,7 @@ synth::SynthParams synthParams(const structure::ModalModel& modes, const std::ve
 
 Simulation::Simulation(const Model& model)
     : m_(model),
-      hybrid_(model.cfg.analysis.method == config::Method::Hybrid),
+      hybrid_(model.cfg.analysis.synthesizes()),
       th_modes_(model.modes.truncated(model.cfg.analysis.th_modes)),
       load_modes_(model.modes.truncated(hybrid_ ? model.cfg.analysis.fd_modes
                                                 : model.cfg.analysis.th_modes)),
@@ -395,6 +400,38 @@ Simulation::Simulation(const Model& model)
     fast_out_ = stream::Chunk(wc, loads_.channels(), fdt);
   } else {
     for (int j = 0; j < pl; ++j) keep_.push_back(j);
+  }
+
+  // The higher modes at the attachments: the load modes past the time history's.
+  iterative_ = cfg.analysis.method == config::Method::Iterative;
+  const int p = th_.modes(), m_hi = std::max(0, pl - p);
+  if (iterative_ || (a_.decoupling_estimate && m_hi > 0 && a_.fd_stride == 1)) {
+    const int ni = ng + (lift_.enabled() ? 1 : 0);
+    Eigen::MatrixXd part(m_hi, ni), rows(ng, m_hi);
+    for (int g = 0; g < ng; ++g) {
+      part.col(g) = load_modes_.participation(g).tail(m_hi);
+      rows.row(g) = load_modes_.gear_rows.row(g).tail(m_hi);
+    }
+    if (lift_.enabled()) part.col(ng) = load_modes_.lift_row.tail(m_hi);
+    hi_ = std::make_unique<synth::HigherModes>(load_modes_.omega.tail(m_hi), load_modes_.zeta.tail(m_hi),
+                                               load_modes_.gen_mass.tail(m_hi), part, rows, cfg.analysis.dt, w);
+    hu_ = stream::Chunk(w, ni, cfg.analysis.dt);
+    hu_last_ = hu_;
+    if (iterative_) {
+      // Without higher modes there is nothing to see: the plain time history, one pass.
+      if (m_hi > 0) th_.setAttachmentInput(hi_.get());
+      th_start_ = th_.initialState();
+      for (int g = 0; g < ng; ++g) scale_.push_back(std::abs(fs0_[g]));
+      // A gear without a static load (lifted off) is measured against the largest one.
+      const double big = *std::max_element(scale_.begin(), scale_.end());
+      for (double& sc : scale_) sc = std::max(sc, 1e-3 * big);
+    } else {
+      shadow_ = std::make_unique<timehist::TimeHistory>(th_modes_, cfg.gears, model.statics, model.tracks, cfg.motion,
+                                                        cfg.analysis.dt, integratorParams(cfg.analysis), cfg.lift);
+      shadow_->setAttachmentInput(hi_.get());
+      modal_s_ = modal_;
+      gear_s_ = gear_;
+    }
   }
 
   if (lift_.enabled()) inputs_ = stream::Chunk(std::max(w, w / cfg.analysis.fd_stride + 2), ng + 1, cfg.analysis.dt);
@@ -465,12 +502,25 @@ void Simulation::checkState(const SimulationState& st, const std::string& file) 
                   st.synth.x.rows() == ref.synth.x.rows() && st.synth.x.cols() == ref.synth.x.cols() &&
                   st.synth.f.size() == ref.synth.f.size() && st.synth.tail.rows() == ref.synth.tail.rows() &&
                   st.synth.tail.cols() == ref.synth.tail.cols() && st.th.step >= 0 &&
-                  st.th.step <= n_samples_ && (st.th.step % out_.capacity() == 0 || finished(st));
+                  st.th.step <= n_samples_ && (st.th.step % out_.capacity() == 0 || finished(st)) &&
+                  st.coupling.hi.x.rows() == ref.coupling.hi.x.rows() && st.coupling.hi.x.cols() == ref.coupling.hi.x.cols() &&
+                  st.coupling.hi.u.size() == ref.coupling.hi.u.size() &&
+                  st.coupling.shadow.x.size() == ref.coupling.shadow.x.size() &&
+                  st.coupling.shadow.x0.size() == ref.coupling.shadow.x0.size() &&
+                  st.coupling.shadow.k.size() == ref.coupling.shadow.k.size() &&
+                  st.coupling.decoupling.size() == ref.coupling.decoupling.size() &&
+                  (!hi_ || st.coupling.hi.step == st.th.step);
   if (!ok) throw ConfigError(file, "", "checkpoint state does not fit this model; expected one written by this config");
 }
 
 SimulationState Simulation::initialState() const {
-  return {th_.initialState(), synth_ ? synth_->initialState() : synth::SynthState{}};
+  SimulationState st{th_.initialState(), synth_ ? synth_->initialState() : synth::SynthState{}, {}};
+  if (hi_) st.coupling.hi = hi_->initialState();
+  if (shadow_) {
+    st.coupling.shadow = shadow_->initialState();
+    st.coupling.decoupling.assign(fs0_.size(), 0.0);
+  }
+  return st;
 }
 
 void Simulation::fillChannels(const loads::LoadRecovery& loads, const stream::Chunk& modal,
@@ -502,19 +552,100 @@ void Simulation::fillChannels(const loads::LoadRecovery& loads, const stream::Ch
   loads.apply(modal, inputs_, out, col, every);
 }
 
+void Simulation::strutInputs(const stream::Chunk& gear, stream::Chunk& u) const {
+  const int ng = static_cast<int>(fs0_.size());
+  // Strut-force increments about the static state drive the linear modes.
+  u.first_step = gear.first_step;
+  u.rows = gear.rows;
+  for (int i = 0; i < gear.rows; ++i) {
+    for (int g = 0; g < ng; ++g) u.data(i, g) = gear.data(i, g) - fs0_[g];
+    // The lift's increment, held like the strut forces (first order between samples).
+    if (lift_.enabled()) u.data(i, ng) = lift_.force(motion_.speed(gear.time(i))) - lift0_;
+  }
+}
+
+void Simulation::iterate(SimulationState& st, int rows, timehist::RowSelection sel) {
+  CouplingState& c = st.coupling;
+  const int ng = static_cast<int>(fs0_.size());
+  th_start_ = st.th;
+  // The first pass: the inputs held at the last window's last sample (the lift's exact).
+  hu_.first_step = st.th.step;
+  hu_.rows = rows;
+  for (int i = 0; i < rows; ++i) {
+    for (int g = 0; g < ng; ++g) hu_.data(i, g) = c.hi.u(g);
+    if (lift_.enabled()) hu_.data(i, ng) = lift_.force(motion_.speed(hu_.time(i))) - lift0_;
+  }
+  const int most = a_.max_iterations;
+  double change = 0.0;
+  int pass = 0;
+  for (;;) {
+    ++pass;
+    if (pass > 1) st.th = th_start_;
+    th_.clearEvents();  // only the last pass's are the run's
+    hi_->setWindow(c.hi, hu_);
+    th_.process(st.th, rows, modal_, gear_, sel);
+    std::swap(hu_, hu_last_);
+    strutInputs(gear_, hu_);
+    change = 0.0;
+    for (int i = 0; i < rows; ++i) {
+      for (int g = 0; g < ng; ++g) change = std::max(change, std::abs(hu_.data(i, g) - hu_last_.data(i, g)) / scale_[g]);
+    }
+    if (change <= a_.iteration_tolerance || hi_->modes() == 0) break;
+    if (pass == most) {
+      const double t0 = hu_.time(0), t1 = hu_.time(rows - 1);
+      const std::string what = "iterative hybrid: the window t = " + shortest(t0) + " … " + shortest(t1) +
+                               " did not converge: its strut forces changed by " + shortest(change) +
+                               " of the static strut force in the last of analysis.max_iterations = " +
+                               std::to_string(most) + " passes; expected at most analysis.iteration_tolerance = " +
+                               shortest(a_.iteration_tolerance);
+      if (a_.stop_unconverged) throw NumericalError(t0, "", what + " (analysis.nonconvergence = \"warn\" goes on)");
+      // Said once; the summary counts them all (iterations.unconverged).
+      if (c.unconverged == 0) {
+        spdlog::warn("{}; going on (analysis.nonconvergence = \"warn\"; the summary counts the windows that do not "
+                     "converge as iterations.unconverged)", what);
+      } else {
+        spdlog::debug("{}; going on", what);
+      }
+      ++c.unconverged;
+      break;
+    }
+  }
+  // The higher modes go on with the strut forces of the last pass (the synthesis's).
+  hi_->setWindow(c.hi, hu_);
+  hi_->commit(c.hi);
+  ++c.windows;
+  c.iterations += pass;
+  c.most_iterations = std::max<long>(c.most_iterations, pass);
+}
+
+void Simulation::firstCorrection(SimulationState& st, int rows, timehist::RowSelection sel) {
+  CouplingState& c = st.coupling;
+  if (c.failed_at >= 0) return;
+  const int ng = static_cast<int>(fs0_.size());
+  // The shadow sees the higher modes' response to the plain time history's strut forces.
+  strutInputs(gear_, hu_);
+  hi_->setWindow(c.hi, hu_);
+  try {
+    shadow_->process(c.shadow, rows, modal_s_, gear_s_, {sel.strut << 30, sel.strut});
+  } catch (const NumericalError& e) {
+    shadow_->clearEvents();
+    c.failed_at = e.time();
+    spdlog::warn("decoupling estimate: its time history failed at t = {} ({}); the estimate covers the run before it",
+                 shortest(e.time()), e.what());
+    return;
+  }
+  shadow_->clearEvents();
+  for (int i = 0; i < rows; ++i) {
+    for (int g = 0; g < ng; ++g) c.decoupling[g] = std::max(c.decoupling[g], std::abs(gear_s_.data(i, g) - gear_.data(i, g)));
+  }
+  hi_->commit(c.hi);
+}
+
 void Simulation::synthesize(SimulationState& st, const stream::Chunk& modal,
                             const stream::Chunk& gear, int every) {
-  const int ng = static_cast<int>(fs0_.size());
   const int rows = modal.rows;
   const int pt = th_.modes(), pk = static_cast<int>(keep_.size()), mf = synth_->modes();
-  // Strut-force increments about the static state drive the linear modes.
-  u_.first_step = modal.first_step;
-  u_.rows = rows;
-  for (int i = 0; i < rows; ++i) {
-    for (int g = 0; g < ng; ++g) u_.data(i, g) = gear.data(i, g) - fs0_[g];
-    // The lift's increment, held like the strut forces (first order between samples).
-    if (lift_.enabled()) u_.data(i, ng) = lift_.force(motion_.speed(gear.time(i))) - lift0_;
-  }
+  strutInputs(gear, u_);
   synth_->process(st.synth, u_, syn_, &fast_out_, every);
   // Kept load modes: rigid from the time history, flexible from the synthesis plus statics.
   load_modal_.first_step = modal.first_step;
@@ -640,12 +771,23 @@ void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& 
   const int rows = static_cast<int>(std::min<long>(modal_.capacity(), n_samples_ - st.th.step));
   // The stream: time history → (synthesis) → loads → summary and sinks.
   try {
-    th_.process(st.th, rows, modal_, gear_, sel);
+    if (iterative_) {
+      iterate(st, rows, sel);
+    } else {
+      th_.process(st.th, rows, modal_, gear_, sel);
+    }
   } catch (const NumericalError& e) {
     reportEvents(summary, e.time());  // what led up to the fault
     throw;
   }
   reportEvents(summary, std::numeric_limits<double>::infinity());
+  if (shadow_) firstCorrection(st, rows, sel);
+  coupling_.decoupling = st.coupling.decoupling;
+  coupling_.failed_at = st.coupling.failed_at;
+  coupling_.windows = st.coupling.windows;
+  coupling_.iterations = st.coupling.iterations;
+  coupling_.most_iterations = st.coupling.most_iterations;
+  coupling_.unconverged = st.coupling.unconverged;
   const stream::Chunk* gc = &gear_;  // the gear quantities on the rows of out_
   if (hybrid_) {
     // The synthesis step may be a multiple of the time history's: its samples of the forces.
@@ -685,6 +827,12 @@ RunStats Simulation::stats(double wall_seconds) const {
   stats.split_steps = th_.splitSteps();
   stats.wall_seconds = wall_seconds;
   stats.peak_rss_bytes = stream::peakRssBytes();
+  stats.decoupling = coupling_.decoupling;
+  stats.decoupling_failed_at = coupling_.failed_at;
+  stats.windows = coupling_.windows;
+  stats.iterations = coupling_.iterations;
+  stats.most_iterations = coupling_.most_iterations;
+  stats.unconverged = coupling_.unconverged;
   return stats;
 }
 

@@ -107,12 +107,21 @@ void TimeHistory::dopriStep(TimeHistoryState& st) {
   st.x0 = st.x;  // the new step starts where the last ended
   // End on the next breakpoint (so no step straddles a kink); pieces from the interior.
   const double tb = nextBreakTime(t + 1e-9 * dt_);
-  double h = std::min(st.h_next, ip_.max_step);
-  bool on_break = false;
+  const double h_try = std::min(st.h_next, ip_.max_step);
+  double h = h_try;
+  bool on_break = false, on_end = false;
   if (t + h >= tb - 1e-9 * dt_) {
     h = tb - t;
     on_break = true;
   }
+  if (input_ && window_end_ < tb - 1e-9 * dt_ && t + h >= window_end_ - 1e-9 * dt_) {
+    // With an attachment input the step ends with the window (the input is known up to
+    // there); the dynamics do not change there, so the step size goes on.
+    h = window_end_ - t;
+    on_break = false;
+    on_end = true;
+  }
+  if (input_) input_->from(t);
   Eigen::MatrixXd& k = st.k;
   if (st.fsal) k.col(0) = k.col(6);  // first same as last
   for (;;) {
@@ -145,7 +154,7 @@ void TimeHistory::dopriStep(TimeHistoryState& st) {
       if (h < 1e-6 * dt_) throw;
       ++rejected_;
       h *= 0.2;
-      on_break = false;
+      on_break = on_end = false;
       st.fsal = true;
       continue;
     }
@@ -181,6 +190,7 @@ void TimeHistory::dopriStep(TimeHistoryState& st) {
       st.h = h;
       st.x = xe_;
       st.h_next = std::min(h * fac, ip_.max_step);
+      if (on_end) st.h_next = std::max(st.h_next, h_try);  // not shortened by the window's end
       if (on_break) st.h_next = dt_;  // the dynamics change at a kink: start small again
       st.fsal = !on_break;  // after a kink the next step's first stage uses the new piece
       ++accepted_;
@@ -188,7 +198,7 @@ void TimeHistory::dopriStep(TimeHistoryState& st) {
     }
     ++rejected_;
     h *= std::max(fac, 0.2);
-    on_break = false;
+    on_break = on_end = false;
     st.fsal = true;  // k.col(0) is still f(t, x0) on this step's pieces
     if (h < 1e-12 * dt_) throw NumericalError(t, "", "the adaptive step size fell below 1e-12·dt");
   }
@@ -201,6 +211,10 @@ void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& mo
   // restored from a checkpoint).
   bool stale = true;
   int nb = 0;  // samples in the strut-force batch
+  if (input_) {
+    window_end_ = static_cast<double>(st.step + rows) * dt_;
+    st.fsal = false;  // the input may have changed since the state was made
+  }
   auto flush = [&] {
     if (nb == 0) return;
     const int count = nb;
@@ -239,6 +253,7 @@ void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& mo
       // every gear quantity recorded) keeps its state and the step's runway pieces for
       // the rest of the right-hand side, done with the batch.
       const int ng = gears();
+      attachmentAt(tn);
       for (int g = 0; g < ng; ++g) kinematics(g, tn, xs_, bat_s_[nb * ng + g], bat_sd_[nb * ng + g]);
       bat_t_[nb] = tn;
       bat_row_[nb] = i;

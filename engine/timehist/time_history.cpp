@@ -56,6 +56,8 @@ TimeHistory::TimeHistory(const structure::ModalModel& modes,
   for (Eigen::VectorXd* v : {&xs_, &xe_, &err_}) v->setZero(n);
   cont_.setZero(n, 5);
   dfs_.assign(ng, 0.0);
+  w_.assign(ng, 0.0);
+  wd_.assign(ng, 0.0);
   piece_.assign(ng, 0.0);
   breaks_.reserve(64);
   eval_.resize(ng);
@@ -121,6 +123,17 @@ void TimeHistory::record(int i, const Eigen::VectorXd& x, stream::Chunk& modal,
   }
 }
 
+void TimeHistory::strutForcesAt(double t, const Eigen::VectorXd& x, double* fs) {
+  constexpr int k = kBatchSamples;
+  const int ng = gears();
+  bat_t_[k] = t;
+  attachmentAt(t);
+  for (int g = 0; g < ng; ++g) kinematics(g, t, x, bat_s_[k * ng + g], bat_sd_[k * ng + g]);
+  strutForces(k, 1);
+  checkStrutForces(k);
+  for (int g = 0; g < ng; ++g) fs[g] = bat_f_[k * ng + g];
+}
+
 void TimeHistory::kinematics(int g, double t, const Eigen::VectorXd& x, double& s,
                              double& sd) const {
   const gear::GearParams& gp = gears_[g];
@@ -131,8 +144,8 @@ void TimeHistory::kinematics(int g, double t, const Eigen::VectorXd& x, double& 
     zad += phig_(j, g) * x(p_ + j);
   }
   const int iu = 2 * p_, iv = 2 * p_ + gears();
-  s = s0_[g] + x(iu + g) - za;
-  sd = x(iv + g) - zad;
+  s = s0_[g] + x(iu + g) - za - w_[g];
+  sd = x(iv + g) - zad - wd_[g];
   if (gear::airExhausted(gp, s)) {
     throw NumericalError(t, gp.name,
                          "stroke s = " + shortest(s) + " exhausts the air volume (A_a·s = " +
@@ -163,6 +176,7 @@ void TimeHistory::rhs(double t, const Eigen::VectorXd& x, const double* x_piece,
   // The right-hand side's slot of the batch, after the samples' (which may be pending).
   constexpr int k = kBatchSamples;
   bat_t_[k] = t;
+  attachmentAt(t);
   for (int g = 0; g < gears(); ++g) kinematics(g, t, x, bat_s_[k * gears() + g], bat_sd_[k * gears() + g]);
   strutForces(k, 1);
   checkStrutForces(k);
@@ -214,9 +228,10 @@ void TimeHistory::rhsWithStrutForces(int k, const Eigen::VectorXd& x, const doub
 void TimeHistory::watch(double t, const Eigen::VectorXd& x, Watch* out) const {
   const int ng = gears();
   const int iu = 2 * p_, iv = 2 * p_ + ng;
+  attachmentAt(t);
   for (int g = 0; g < ng; ++g) {
     const gear::GearParams& gp = gears_[g];
-    double za = 0.0;
+    double za = w_[g];
     for (int j = 0; j < p_; ++j) za += phig_(j, g) * x(j);
     const double zu = x(iu + g), zud = x(iv + g);
     const double xg = gearPosition(g, t);
@@ -271,6 +286,7 @@ void TimeHistory::processRk4(TimeHistoryState& st, int rows, stream::Chunk& moda
   for (int i = 0; i < rows; ++i) {
     const double a = static_cast<double>(st.step) * dt_;
     const double b = static_cast<double>(st.step + 1) * dt_;
+    if (input_) input_->from(a);
     // Split the step at every time a wheel crosses a profile breakpoint.
     breaks_.clear();
     breaks_.push_back(a);

@@ -37,8 +37,10 @@ fs::path scratch() { return taxidyn::testing::scratchDir("taxidyn_resume_"); }
 
 int run(const std::vector<std::string>& args, const fs::path& dir) { return waitExit(startTaxidyn(args, dir)); }
 
-std::vector<std::string> longRun(const fs::path& out, const std::vector<std::string>& more = {}) {
-  std::vector<std::string> a{"run", reference(), "-q", "--set", "motion.duration=60", "-o", out.string()};
+std::vector<std::string> longRun(const fs::path& out, const std::vector<std::string>& more = {},
+                                 const std::vector<std::string>& sets = {"motion.duration=60"}) {
+  std::vector<std::string> a{"run", reference(), "-q", "-o", out.string()};
+  for (const std::string& s : sets) a.insert(a.end(), {"--set", s});
   a.insert(a.end(), more.begin(), more.end());
   return a;
 }
@@ -182,8 +184,8 @@ TEST(Survive, ResumeRefusesACheckpointOfAnotherConfigOrADamagedOne) {
 }
 
 TEST(Survive, ResumeRefusesACheckpointOfTheFormerFormatVersion) {
-  // Version 4 had no work counters (version 3 no correlated rows either): its summary
-  // could not be continued. The version is the 4 bytes after the 8 of the magic; the
+  // Version 5 had no coupling state (the iterative hybrid's higher modes, the hybrid's
+  // decoupling estimate): its run could not be continued. The version is the 4 bytes after the 8 of the magic; the
   // payload's hash does not cover it.
   const fs::path d = scratch();
   const fs::path ck = d / "ck";
@@ -193,15 +195,15 @@ TEST(Survive, ResumeRefusesACheckpointOfTheFormerFormatVersion) {
             143);
   std::string bytes = slurp(ck);
   ASSERT_GT(bytes.size(), 12u);
-  const std::uint32_t v5 = 5, v4 = 4;
-  ASSERT_EQ(std::memcmp(bytes.data() + 8, &v5, 4), 0) << "version 5 written";
-  std::memcpy(bytes.data() + 8, &v4, 4);
+  const std::uint32_t v6 = 6, v5 = 5;
+  ASSERT_EQ(std::memcmp(bytes.data() + 8, &v6, 4), 0) << "version 6 written";
+  std::memcpy(bytes.data() + 8, &v5, 4);
   std::ofstream(d / "v3", std::ios::binary) << bytes;
   EXPECT_EQ(run(longRun(d / "a.csv", {"--set", "motion.duration=600", "--summary", (d / "a.json").string(), "--resume",
                                        (d / "v3").string()}),
                 d),
             2);
-  EXPECT_NE(slurp(d / "stderr").find("checkpoint format version 4; expected version 5"), std::string::npos)
+  EXPECT_NE(slurp(d / "stderr").find("checkpoint format version 5; expected version 6"), std::string::npos)
       << slurp(d / "stderr");
 }
 
@@ -220,20 +222,32 @@ std::string summaryWithoutRunFacts(const fs::path& p) {
   return out;
 }
 
-class SurviveKill : public ::testing::TestWithParam<const char*> {};
+// The output format (by the file's extension), the method, how many trials, and how
+// long a run (the iterative hybrid's passes cost several times the plain hybrid's).
+struct KillCase {
+  const char* ext;
+  const char* method;
+  int trials;
+  const char* duration;
+};
+
+class SurviveKill : public ::testing::TestWithParam<KillCase> {};
 
 TEST_P(SurviveKill, KilledAtRandomMomentsAndResumedIsByteIdentical) {
-  const std::string ext = GetParam();  // the output format, by the file's extension
+  const std::string ext = GetParam().ext;
+  const int trials = GetParam().trials;
+  const std::vector<std::string> sets{std::string("motion.duration=") + GetParam().duration,
+                                      std::string("analysis.method=") + GetParam().method};
   const fs::path d = scratch();
   // With a summary: its extremes and correlated rows cross every checkpoint too.
-  ASSERT_EQ(run(longRun(d / ("ref." + ext), {"--summary", (d / "ref.json").string()}), d), 0);
+  ASSERT_EQ(run(longRun(d / ("ref." + ext), {"--summary", (d / "ref.json").string()}, sets), d), 0);
   const std::string ref = slurp(d / ("ref." + ext));
   const std::string ref_summary = summaryWithoutRunFacts(d / "ref.json");
   ASSERT_NE(ref_summary.find("\"at_max\": {\"x\": {\"nose\": "), std::string::npos) << ref_summary;
   std::mt19937 rng(2026);
   std::uniform_int_distribution<int> delay_us(0, 200000);
   int resumed = 0;
-  for (int trial = 0; trial < 20; ++trial) {
+  for (int trial = 0; trial < trials; ++trial) {
     const fs::path out = d / ("k." + ext), ck = d / "ck", js = d / "k.json";
     fs::remove(out);
     fs::remove(ck);
@@ -242,7 +256,7 @@ TEST_P(SurviveKill, KilledAtRandomMomentsAndResumedIsByteIdentical) {
                                           js.string()};
     // Killed at a random moment, then resumed (or started again if no checkpoint yet),
     // killed again up to three times, until a run completes.
-    pid_t pid = startTaxidyn(longRun(out, ckargs), d);
+    pid_t pid = startTaxidyn(longRun(out, ckargs, sets), d);
     for (int kills = 0;; ++kills) {
       std::this_thread::sleep_for(std::chrono::microseconds(delay_us(rng)));
       if (kills < 3) kill(pid, SIGKILL);
@@ -254,18 +268,24 @@ TEST_P(SurviveKill, KilledAtRandomMomentsAndResumedIsByteIdentical) {
         args.insert(args.end(), {"--resume", ck.string()});
         ++resumed;
       }
-      pid = startTaxidyn(longRun(out, args), d);
+      pid = startTaxidyn(longRun(out, args, sets), d);
     }
     ASSERT_TRUE(slurp(out) == ref) << ext << " trial " << trial << ": " << slurp(d / "stderr");
     EXPECT_EQ(summaryWithoutRunFacts(js), ref_summary) << ext << " trial " << trial;
     EXPECT_FALSE(fs::exists(ck)) << "a complete run removes its checkpoint";
   }
-  std::printf("%s: 20 trials, %d resumes from a checkpoint, every output and summary byte-identical\n", ext.c_str(),
-              resumed);
-  EXPECT_GT(resumed, 10);
+  std::printf("%s, %s: %d trials, %d resumes from a checkpoint, every output and summary byte-identical\n",
+              ext.c_str(), GetParam().method, trials, resumed);
+  EXPECT_GT(resumed, trials / 2);
 }
 
-INSTANTIATE_TEST_SUITE_P(Formats, SurviveKill, ::testing::Values("csv", "f64"));
+INSTANTIATE_TEST_SUITE_P(Formats, SurviveKill,
+                         ::testing::Values(KillCase{"csv", "hybrid", 20, "60"}, KillCase{"f64", "hybrid", 20, "60"},
+                                           KillCase{"csv", "iterative", 10, "15"},
+                                           KillCase{"f64", "iterative", 10, "15"}),
+                         [](const ::testing::TestParamInfo<KillCase>& i) {
+                           return std::string(i.param.ext) + "_" + i.param.method;
+                         });
 
 TEST(Survive, ASummaryStoppedWhileAnExceedanceIsUnderWayResumesToTheWholeRunsRideStatistics) {
   // The reference with a pilot and a cg point (accelerations in g) over 70 cosine bumps

@@ -127,7 +127,7 @@ TEST(Hybrid, FlatRunwayStaysStatic) {
 }
 
 TEST(Hybrid, ContinuingFromACopiedStateIsBitIdentical) {
-  for (const char* method : {"hybrid", "time-history"}) {
+  for (const char* method : {"hybrid", "time-history", "iterative"}) {
     for (const char* b : {"recurrence", "fft"}) {
       const config::RunConfig cfg = taxidyn::testing::referenceConfig(
           hybrid({std::string("analysis.method=") + method, std::string("analysis.synth=") + b, "analysis.window=1000"}));
@@ -147,7 +147,8 @@ TEST(Hybrid, ContinuingFromACopiedStateIsBitIdentical) {
 }
 
 TEST(Hybrid, SteadyStateLoopDoesNotAllocate) {
-  for (const char* method : {"hybrid", "time-history"}) {
+  // The hybrid runs its decoupling estimate (a second time history) beside it.
+  for (const char* method : {"hybrid", "time-history", "iterative"}) {
     for (const char* b : {"recurrence", "fft"}) {
       const config::RunConfig cfg = taxidyn::testing::referenceConfig(
           hybrid({std::string("analysis.method=") + method, std::string("analysis.synth=") + b, "analysis.window=1024"}));

@@ -299,6 +299,8 @@ TEST(Sweep, ScaleReachesNamedArrayEntries) {
   EXPECT_EQ(cases[1].sets[0], "structure.masses.fuel_cell_1.weight=1125.0");
   const config::RunConfig c = config::loadConfig(taxidyn::testing::sourceFile("configs/fighter-class.toml"), cases[1].sets);
   for (const auto& m : c.stick.masses) {
-    if (m.name == "fuel_cell_1") EXPECT_NEAR(m.mass * c.stick.gravity, 1125.0, 1e-12 * 1125.0);
+    if (m.name == "fuel_cell_1") {
+      EXPECT_NEAR(m.mass * c.stick.gravity, 1125.0, 1e-12 * 1125.0);
+    }
   }
 }

@@ -17,7 +17,10 @@
 
 namespace taxidyn::config {
 
-enum class Method { TimeHistory, Hybrid };  // "time-history", "hybrid"
+// The direct time history; the hybrid (time history of few modes, synthesis of many);
+// the iterative hybrid (the same, the time history seeing the synthesis's higher modes
+// at the gear attachments, per window until the strut forces agree).
+enum class Method { TimeHistory, Hybrid, Iterative };  // "time-history", "hybrid", "iterative"
 const char* methodName(Method m);
 
 // Scheme of the time history: fixed-step RK4 at dt, or adaptive Dormand–Prince 5(4).
@@ -43,6 +46,16 @@ struct AnalysisParams {
   double tolerance = 0;     // dopri5: relative local error per step [-]; 0: by method (run::Simulation)
   double response_bound = 1e12;  // sanity bound on |every output value|; beyond it the run stops (exit 3)
   std::vector<timehist::EventKind> stop_on;  // events that end the run (exit 3), in EventKind order; default none
+  // Iterative hybrid: a window is done when no strut force changed by more than
+  // iteration_tolerance × the gear's static strut force in the last iteration [-].
+  double iteration_tolerance = 1e-7;
+  int max_iterations = 30;   // iterations per window before the run stops (or warns) [-]
+  bool stop_unconverged = true;  // nonconvergence = "stop" (exit 3) or "warn" (go on, counted)
+  // Hybrid: run the first correction of the iterative method beside it and report its
+  // size per gear (the decoupling estimate) [-].
+  bool decoupling_estimate = true;
+  // Whether the loads come from the synthesis (hybrid, iterative).
+  bool synthesizes() const { return method != Method::TimeHistory; }
 };
 
 // Kind of [structure]: the reference's uniform beam, a stick model, or modes known at

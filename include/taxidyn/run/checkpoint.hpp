@@ -14,7 +14,9 @@ namespace taxidyn::run {
 
 // 2: the summary's event counts. 3: its ride statistics and tire-force extremes.
 // 4: its correlated rows (every channel and gear position at each channel's extremes).
-inline constexpr std::uint32_t kCheckpointVersion = 5;
+// 5: the time history's counters. 6: the coupling with the higher modes (iterative
+// hybrid; the hybrid's decoupling estimate).
+inline constexpr std::uint32_t kCheckpointVersion = 6;
 
 struct Checkpoint {
   std::uint64_t config_hash = 0;             // of the config text and its overrides

@@ -14,6 +14,7 @@
 #include "taxidyn/stream/summary.hpp"
 #include "taxidyn/structure/grid_model.hpp"
 #include "taxidyn/structure/modal_model.hpp"
+#include "taxidyn/synth/higher_modes.hpp"
 #include "taxidyn/synth/synth.hpp"
 #include "taxidyn/statics/statics.hpp"
 #include "taxidyn/timehist/time_history.hpp"
@@ -75,12 +76,30 @@ struct RunStats {
   long rejected_steps = 0;  // adaptive scheme: rejected trial steps [-]
   double wall_seconds = 0;  // [s]
   long peak_rss_bytes = 0;  // [bytes]
+  // Hybrid with the decoupling estimate: per gear the largest change of the strut force
+  // in the first correction [force]; the time it failed at (−1: it did not) [time].
+  std::vector<double> decoupling;
+  double decoupling_failed_at = -1;
+  // Iterative hybrid: windows, time-history passes in all, the most in one window, and
+  // the windows that went on unconverged (nonconvergence = "warn") [-].
+  long windows = 0, iterations = 0, most_iterations = 0, unconverged = 0;
+};
+
+// The coupling of the time history with the higher modes: the iterative hybrid's, or the
+// plain hybrid's decoupling estimate (its first correction, run beside it).
+struct CouplingState {
+  synth::HigherModesState hi;         // the higher modes the (shadow) time history sees
+  timehist::TimeHistoryState shadow;  // hybrid: the first correction's time history
+  std::vector<double> decoupling;     // hybrid: per gear the largest first correction [force]
+  double failed_at = -1;              // hybrid: the shadow's time history failed here [time]
+  long windows = 0, iterations = 0, most_iterations = 0, unconverged = 0;  // iterative
 };
 
 // Every stage's state at a window boundary: a copy is a checkpoint.
 struct SimulationState {
   timehist::TimeHistoryState th;
   synth::SynthState synth;  // empty for the direct time history
+  CouplingState coupling;   // empty unless iterative or with the decoupling estimate
 };
 
 // Progress callback: simulated time reached and the run's duration.
@@ -116,9 +135,10 @@ class Simulation {
   // Counters so far (steps and rows of this process's windows), with the given wall time.
   RunStats stats(double wall_seconds) const;
   // A resumed run: the rows its outputs already held.
-  void resumeCounters(long output_rows, const timehist::TimeHistoryState& th) {
+  void resumeCounters(long output_rows, const SimulationState& st) {
     output_rows_ = output_rows;
-    th_.restoreCounters(th);
+    th_.restoreCounters(st.th);
+    coupling_ = st.coupling;
   }
   bool finished(const SimulationState& st) const { return st.th.step >= n_samples_; }
   // Logs the statics' warnings (a static stroke above 90 % of the stroke) as events at
@@ -143,6 +163,14 @@ class Simulation {
   // Logs and counts the time history's events up to time `until`, then empties its
   // buffer; throws NumericalError at the first one analysis.stop_on lists.
   void reportEvents(stream::Summary* summary, double until);
+  // The synthesis's inputs from the gear chunk: the strut-force increments per gear,
+  // then the lift's (if any) at each row's time.
+  void strutInputs(const stream::Chunk& gear, stream::Chunk& u) const;
+  // Iterative hybrid: the window's time history, repeated with the higher modes' motion
+  // from the last pass's strut forces until they agree to analysis.iteration_tolerance.
+  void iterate(SimulationState& st, int rows, timehist::RowSelection sel);
+  // Hybrid: the first correction of the window beside it, for the decoupling estimate.
+  void firstCorrection(SimulationState& st, int rows, timehist::RowSelection sel);
   // Hybrid: synthesize the load modes from the time history's strut forces (the load
   // modes on the rows every `every`).
   void synthesize(SimulationState& st, const stream::Chunk& modal, const stream::Chunk& gear,
@@ -177,6 +205,16 @@ class Simulation {
   stream::Chunk modal_, gear_;                // time history, every dt
   stream::Chunk modal_c_, gear_c_;            // the same on the synthesis grid (fd_dt > dt)
   stream::Chunk u_, syn_, load_modal_, fast_out_, out_;
+  // The higher modes (load modes past the time history's) at the attachments: what the
+  // iterative method's time history sees, or the decoupling estimate's shadow.
+  bool iterative_ = false;
+  std::unique_ptr<synth::HigherModes> hi_;
+  std::unique_ptr<timehist::TimeHistory> shadow_;  // hybrid: the first correction's
+  timehist::TimeHistoryState th_start_;            // iterative: the window's start
+  stream::Chunk hu_, hu_last_;                     // the higher modes' inputs: this pass's, the last
+  stream::Chunk modal_s_, gear_s_;                 // the shadow's chunks
+  std::vector<double> scale_;                      // iterative: per gear, the scale of the change [force]
+  CouplingState coupling_;                         // its counters after the last window
 };
 
 }  // namespace taxidyn::run

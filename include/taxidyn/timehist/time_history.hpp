@@ -10,6 +10,7 @@
 #include "taxidyn/statics/statics.hpp"
 #include "taxidyn/stream/chunk.hpp"
 #include "taxidyn/structure/modal_model.hpp"
+#include "taxidyn/timehist/attachment.hpp"
 #include "taxidyn/timehist/events.hpp"
 #include "taxidyn/timehist/lift.hpp"
 #include "taxidyn/timehist/motion.hpp"
@@ -89,6 +90,15 @@ class TimeHistory {
   void process(TimeHistoryState& st, int rows, stream::Chunk& modal, stream::Chunk& gear,
                RowSelection sel = {});
 
+  // Motion the attachments get beyond this object's modes (null: none), from the next
+  // process() on; alive as long as it is set. With one, the adaptive scheme's steps end
+  // at the end of every process() call and each call recomputes its first stage (the
+  // input may have changed since the state was made).
+  void setAttachmentInput(AttachmentInput* input) { input_ = input; }
+  // Strut forces of every gear (total) at time t of the state x, as process() computes
+  // them at a sample, into fs[g] [force].
+  void strutForcesAt(double t, const Eigen::VectorXd& x, double* fs);
+
   // Runway position of gear g at time t [length].
   double gearPosition(int g, double t) const { return x0_[g] + motion_.distance(t); }
   // When gear g's wheel reaches runway position x (+inf: never).
@@ -114,7 +124,12 @@ class TimeHistory {
   void clearEvents() { events_.clear(); }
 
  private:
-  // Stroke s and stroke rate sd of gear g in state x at time t; throws NumericalError
+  // The attachment input at t into w_, wd_ (zeros without one).
+  void attachmentAt(double t) const {
+    if (input_) input_->at(t, w_.data(), wd_.data());
+  }
+  // Stroke s and stroke rate sd of gear g in state x at time t (the attachment input at
+  // t in w_, wd_); throws NumericalError
   // if the stroke exhausts the air volume.
   void kinematics(int g, double t, const Eigen::VectorXd& x, double& s, double& sd) const;
   // Strut forces of batch samples k0 … k0+nk−1 (element k·gears() + g: gear g at time
@@ -209,6 +224,9 @@ class TimeHistory {
   std::vector<char> bat_full_;                    // whether it is a full sample (rhs, record)
   Eigen::MatrixXd bat_x_;                         // a full sample's dense-output state (n × batch)
   std::vector<double> bat_piece_;                 // and its runway pieces (gears per sample)
+  AttachmentInput* input_ = nullptr;
+  mutable std::vector<double> w_, wd_;  // its displacement and velocity per gear
+  double window_end_ = 0.0;             // with an input: the adaptive steps end here [time]
   long rhs_count_ = 0;
   long split_count_ = 0;
   long accepted_ = 0, rejected_ = 0;

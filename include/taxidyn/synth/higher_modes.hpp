@@ -1,0 +1,67 @@
+#pragma once
+// The iterative hybrid's higher modes at the gear attachments (issue 15): the modes the
+// time history does not integrate, driven by the strut forces (and the lift) of the
+// previous iterate, held linearly between samples as the synthesis holds them, and their
+// displacement and velocity at the attachments in closed form at any time of a window
+// (IntervalResponse inside a sample interval; the exact recurrence from one sample to
+// the next). What the time history sees through timehist::AttachmentInput.
+#include <Eigen/Dense>
+#include <vector>
+
+#include "taxidyn/stream/chunk.hpp"
+#include "taxidyn/synth/interval_response.hpp"
+#include "taxidyn/synth/mode_recurrence.hpp"
+#include "taxidyn/timehist/attachment.hpp"
+
+namespace taxidyn::synth {
+
+// Copyable checkpoint at a window boundary.
+struct HigherModesState {
+  long step = 0;      // the next window's first sample n0 [-]
+  Eigen::MatrixXd x;  // 2 × modes: [q; q̇] increments at sample n0 − 1
+  Eigen::VectorXd u;  // the inputs at sample n0 − 1 (increments) [force]
+};
+
+class HigherModes : public timehist::AttachmentInput {
+ public:
+  // Per mode omega, zeta (< 1), gen_mass; participation: modes × inputs (modal force per
+  // unit input); rows: gears × modes (w at the attachments); dt: the sample step;
+  // window: the most samples a window holds. Throws std::invalid_argument on sizes
+  // that do not match (IntervalResponse's rules for the modes).
+  HigherModes(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta, const Eigen::VectorXd& gen_mass,
+              const Eigen::MatrixXd& participation, const Eigen::MatrixXd& rows, double dt, int window);
+
+  int modes() const { return m_; }
+  int inputs() const { return static_cast<int>(part_.cols()); }
+  HigherModesState initialState() const;  // at rest before sample 0
+
+  // The window from st: u.data.row(i) the inputs at sample st.step + i, i < u.rows
+  // (≤ window, ≥ 1); the inputs past the window's last sample are extrapolated linearly.
+  // Does not allocate.
+  void setWindow(const HigherModesState& st, const stream::Chunk& u);
+  // st advanced over the window (to the sample after its last), with its inputs.
+  void commit(HigherModesState& st);
+
+  void from(double t) override;
+  void at(double t, double* w, double* wd) override;
+
+ private:
+  long interval(double t, double& tau) const;  // the sample interval containing t, τ in it
+  void moveTo(long k);                         // the cursor to sample k (≥ the snapshot's)
+  void modalForce(long k, Eigen::VectorXd& f) const;  // at sample k, from the window's inputs
+
+  int m_, ng_;
+  double dt_;
+  Eigen::MatrixXd part_, rows_;  // modes × inputs, gears × modes
+  std::vector<ModeRecurrence> rec_;
+  IntervalResponse ir_;
+  stream::RowMatrix u_;       // (window + 2) × inputs: row r is sample n0 − 1 + r
+  long n0_ = 0;
+  int rows_in_ = 0;           // samples of the window
+  Eigen::MatrixXd start_x_, cur_x_, snap_x_;  // 2 × modes at samples n0 − 1, cur_k_, snap_k_
+  long cur_k_ = 0, snap_k_ = 0, begun_ = 0;
+  bool has_begun_ = false;
+  Eigen::VectorXd f0_, f1_;  // modal forces, scratch
+};
+
+}  // namespace taxidyn::synth

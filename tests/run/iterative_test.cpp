@@ -1,0 +1,209 @@
+// The iterative hybrid (issue 15): the time history sees the higher modes' motion at the
+// gear attachments, per window until the strut forces agree. Against the direct time
+// history with every mode, in dt and in the tolerance; against the plain hybrid where
+// there is nothing to correct; invariance to the window; the plain hybrid's decoupling
+// estimate against its measured error; nonconvergence.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "support/config_error.hpp"
+#include "support/run_helpers.hpp"
+#include "taxidyn/common/error.hpp"
+#include "taxidyn/common/format.hpp"
+
+using namespace taxidyn;
+using taxidyn::testing::MemorySink;
+
+namespace {
+
+// A run of the reference with `sets`, and its counters.
+struct Result {
+  MemorySink out;
+  run::RunStats stats;
+  std::vector<double> statics;
+};
+
+Result runSets(const std::vector<std::string>& sets) {
+  const run::Model model = run::buildModel(taxidyn::testing::referenceConfig(sets));
+  run::Simulation sim(model);
+  Result r;
+  r.stats = sim.run({&r.out}, nullptr);
+  r.statics = sim.staticValues();
+  return r;
+}
+
+std::vector<std::string> with(std::vector<std::string> base, const std::vector<std::string>& more) {
+  base.insert(base.end(), more.begin(), more.end());
+  return base;
+}
+
+// Largest difference over the channels, each relative to its range in `a`; the channel in `worst`.
+double maxRelDiff(const MemorySink& a, const MemorySink& b, std::string* worst = nullptr) {
+  EXPECT_EQ(a.rows.size(), b.rows.size());
+  double most = 0;
+  for (size_t c = 1; c < a.rows[0].size(); ++c) {
+    double lo = 1e300, hi = -1e300, d = 0;
+    for (size_t i = 0; i < a.rows.size(); ++i) {
+      lo = std::min(lo, a.rows[i][c]);
+      hi = std::max(hi, a.rows[i][c]);
+      d = std::max(d, std::abs(a.rows[i][c] - b.rows[i][c]));
+    }
+    if (d / (hi - lo) > most) {
+      most = d / (hi - lo);
+      if (worst) *worst = a.names()[c - 1];
+    }
+  }
+  return most;
+}
+
+// Largest |a − b| of one channel over the rows.
+double maxAbsDiff(const MemorySink& a, const MemorySink& b, const std::string& name) {
+  const size_t c = static_cast<size_t>(std::find(a.names().begin(), a.names().end(), name) - a.names().begin()) + 1;
+  EXPECT_LT(c, a.rows[0].size()) << name;
+  double d = 0;
+  for (size_t i = 0; i < a.rows.size(); ++i) d = std::max(d, std::abs(a.rows[i][c] - b.rows[i][c]));
+  return d;
+}
+
+const std::vector<std::string> kDirect14{"analysis.method=time-history", "analysis.th_modes=14"};
+const std::vector<std::string> kIterative{"analysis.method=iterative", "analysis.th_modes=8", "analysis.fd_modes=14"};
+
+}  // namespace
+
+TEST(Iterative, EightOfFourteenIsTheDirectFourteenToTheHoldsSecondOrderError) {
+  // The plain hybrid 8/14 misses direct-14 by 3.92 % of range (its decoupling); the
+  // iterative one by the first-order hold's O(dt²) only. 6 s covers the mat.
+  std::vector<double> err;
+  for (const char* dt : {"0.00025", "0.000125"}) {
+    const std::vector<std::string> common{std::string("analysis.dt=") + dt, "motion.duration=6.0"};
+    const Result d = runSets(with(kDirect14, common));
+    const Result it = runSets(with(kIterative, common));
+    std::string worst;
+    err.push_back(maxRelDiff(d.out, it.out, &worst));
+    std::printf("iterative 8/14 vs direct-14, dt = %s: %.3e of range (%s); passes per window %.3f (most %ld)\n", dt,
+                err.back(), worst.c_str(), static_cast<double>(it.stats.iterations) / it.stats.windows,
+                it.stats.most_iterations);
+    EXPECT_EQ(it.stats.unconverged, 0);
+  }
+  EXPECT_LT(err[0], 2e-5) << "every channel within 2e-5 of range at dt = 0.00025";
+  const double rate = std::log2(err[0] / err[1]);
+  std::printf("order in dt: %.3f\n", rate);
+  EXPECT_GT(rate, 1.8);
+}
+
+TEST(Iterative, ItsErrorFallsWithTheIterationToleranceToTheHolds) {
+  const std::vector<std::string> common{"motion.duration=6.0"};
+  const Result d = runSets(with(kDirect14, common));
+  std::vector<double> err;
+  std::vector<double> passes;
+  for (const char* tol : {"1e-2", "1e-4", "1e-7"}) {
+    const Result it = runSets(with(kIterative, with(common, {std::string("analysis.iteration_tolerance=") + tol})));
+    err.push_back(maxRelDiff(d.out, it.out));
+    passes.push_back(static_cast<double>(it.stats.iterations) / it.stats.windows);
+    std::printf("iteration tolerance %s: %.3e of range from direct-14, %.3f passes per window\n", tol, err.back(),
+                passes.back());
+  }
+  // Loose, the correction is cut short; tight, what is left is the hold (dt = 0.00025: ~6e-6).
+  EXPECT_GT(err[0], 3.0 * err[2]);
+  EXPECT_LT(err[1], err[0]);
+  EXPECT_LT(err[2], 2e-5);
+  EXPECT_LT(passes[0], passes[2]);
+}
+
+TEST(Iterative, FourteenOfFourteenIsThePlainHybridInOnePass) {
+  // Nothing beyond the time history's modes: nothing to correct. The same tolerance for both.
+  const std::vector<std::string> common{"analysis.th_modes=14", "analysis.fd_modes=14", "analysis.tolerance=1e-8",
+                                        "motion.duration=6.0"};
+  const Result plain = runSets(with(common, {"analysis.method=hybrid"}));
+  const Result it = runSets(with(common, {"analysis.method=iterative"}));
+  const double d = maxRelDiff(plain.out, it.out);
+  std::printf("iterative 14/14 vs plain 14/14: %.3e of range, %ld passes in %ld windows\n", d, it.stats.iterations,
+              it.stats.windows);
+  EXPECT_LT(d, 1e-12);
+  EXPECT_EQ(it.stats.iterations, it.stats.windows);
+  EXPECT_GT(it.stats.windows, 0);
+}
+
+TEST(Iterative, WindowLengthChangesNothingBeyondTheIterationTolerance) {
+  // The window's start state is exact, so the window only decides where the passes stop:
+  // the strut forces agree to the tolerance (relative to the static strut force). The
+  // adaptive integrator's steps end with each window: its tolerance tightened to keep its
+  // own share below that.
+  const double tol = 1e-7;
+  const std::vector<std::string> common{"motion.duration=6.0", "analysis.tolerance=1e-11",
+                                        "analysis.iteration_tolerance=1e-7"};
+  const Result ref = runSets(with(kIterative, with(common, {"analysis.window=128"})));
+  for (int w : {16, 1024, 4096}) {
+    const Result r = runSets(with(kIterative, with(common, {"analysis.window=" + std::to_string(w)})));
+    for (const char* g : {"nose", "main"}) {
+      const std::string name = std::string(g) + ".strut_force";
+      const size_t c = static_cast<size_t>(std::find(ref.out.names().begin(), ref.out.names().end(), name) -
+                                           ref.out.names().begin());
+      const double rel = maxAbsDiff(ref.out, r.out, name) / std::abs(ref.statics[c]);
+      std::printf("window %d vs 128: %s %.3e of its static strut force (tolerance %.0e); %.3f passes per window\n", w,
+                  name.c_str(), rel, tol, static_cast<double>(r.stats.iterations) / r.stats.windows);
+      EXPECT_LT(rel, 3.0 * tol) << name << " window " << w;
+    }
+    EXPECT_LT(maxRelDiff(ref.out, r.out), 1e-6) << "every channel, window " << w;
+  }
+}
+
+TEST(Iterative, TheHybridsDecouplingEstimateIsItsMeasuredErrorWithinAFactorThree) {
+  // The first correction of the strut forces, run beside the plain hybrid, against the
+  // plain hybrid's difference from direct-14 (on the output rows).
+  const Result d = runSets(kDirect14);
+  for (const char* th : {"8", "4"}) {
+    const Result h = runSets({"analysis.method=hybrid", std::string("analysis.th_modes=") + th, "analysis.fd_modes=14"});
+    ASSERT_EQ(h.stats.decoupling.size(), 2u);
+    ASSERT_LT(h.stats.decoupling_failed_at, 0.0);
+    const char* gears[] = {"nose", "main"};
+    for (int g = 0; g < 2; ++g) {
+      const double measured = maxAbsDiff(d.out, h.out, std::string(gears[g]) + ".strut_force");
+      const double ratio = h.stats.decoupling[g] / measured;
+      std::printf("hybrid %s/14, %s: decoupling estimate %.6g lbf, measured %.6g lbf, ratio %.3f\n", th, gears[g],
+                  h.stats.decoupling[g], measured, ratio);
+      EXPECT_GT(ratio, 1.0 / 3.0) << th << " " << gears[g];
+      EXPECT_LT(ratio, 3.0) << th << " " << gears[g];
+    }
+  }
+}
+
+TEST(Iterative, AWindowThatDoesNotConvergeStopsTheRunNamingItsTime) {
+  // One pass cannot show convergence once the strut forces change (the nose gear on the
+  // mat's ramp, t ≈ 2.4 s); before, the static windows converge in it.
+  const config::RunConfig cfg = taxidyn::testing::referenceConfig(with(kIterative, {"analysis.max_iterations=1"}));
+  const run::Model model = run::buildModel(cfg);
+  run::Simulation sim(model);
+  MemorySink sink;
+  try {
+    sim.run({&sink}, nullptr);
+    FAIL() << "expected NumericalError";
+  } catch (const NumericalError& e) {
+    EXPECT_GT(e.time(), 2.0);
+    EXPECT_LT(e.time(), 2.6);
+    EXPECT_NE(std::string(e.what()).find("the window t = " + taxidyn::shortest(e.time())), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("did not converge"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("analysis.max_iterations = 1"), std::string::npos) << e.what();
+  }
+  // Told to go on, it does, and counts the windows that did not converge.
+  const Result r = runSets(with(kIterative, {"analysis.max_iterations=1", "analysis.nonconvergence=warn",
+                                             "motion.duration=6.0"}));
+  EXPECT_GT(r.stats.unconverged, 0);
+  EXPECT_LT(r.stats.unconverged, r.stats.windows);
+  EXPECT_EQ(r.out.rows.size(), 3001u);
+}
+
+TEST(Iterative, ItsKeysAreRefusedWithOtherMethods) {
+  const auto e = taxidyn::testing::configErrorOf(
+      [] { taxidyn::testing::referenceConfig({"analysis.iteration_tolerance=1e-6"}); });
+  EXPECT_EQ(e.key(), "analysis.iteration_tolerance");
+  EXPECT_NE(e.detail().find("only with method = \"iterative\""), std::string::npos) << e.detail();
+  const auto f = taxidyn::testing::configErrorOf(
+      [] { taxidyn::testing::referenceConfig(with(kIterative, {"analysis.fd_dt=0.0005"})); });
+  EXPECT_EQ(f.key(), "analysis.fd_dt");
+  const auto g = taxidyn::testing::configErrorOf(
+      [] { taxidyn::testing::referenceConfig(with(kIterative, {"analysis.decoupling_estimate=true"})); });
+  EXPECT_EQ(g.key(), "analysis.decoupling_estimate");
+}
