@@ -69,7 +69,14 @@ long HigherModes::interval(double t, double& tau) const {
 void HigherModes::modalForce(long k, Eigen::VectorXd& f) const {
   // Rows beyond the extrapolated one hold it.
   const long r = std::min<long>(k - (n0_ - 1), rows_in_ + 1);
-  f.noalias() = part_ * u_.row(r).transpose();
+  // A few inputs: by hand (Eigen's matrix-vector product costs more at these sizes).
+  const double* u = &u_(r, 0);
+  const int ni = static_cast<int>(part_.cols());
+  for (int j = 0; j < m_; ++j) f(j) = part_(j, 0) * u[0];
+  for (int i = 1; i < ni; ++i) {
+    const double* p = &part_(0, i);
+    for (int j = 0; j < m_; ++j) f(j) += p[j] * u[i];
+  }
 }
 
 void HigherModes::moveTo(long k) {

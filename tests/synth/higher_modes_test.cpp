@@ -1,0 +1,163 @@
+// The iterative hybrid's higher modes at the gear attachments (synth::HigherModes):
+// on the samples, the recurrence; inside a sample interval, a fine RK4 integration of
+// the modes under the held forces; any order of requests after from() the same bits;
+// two windows the same as one.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "taxidyn/synth/higher_modes.hpp"
+#include "taxidyn/synth/mode_recurrence.hpp"
+
+using namespace taxidyn;
+
+namespace {
+
+constexpr double kDt = 2.5e-4;
+
+// Three modes (ω·dt 0.05, 1.5, 6: series, series, trigonometric), two gears, two inputs.
+struct Modes3 {
+  Eigen::VectorXd omega{{0.05 / kDt, 1.5 / kDt, 6.0 / kDt}}, zeta{{0.02, 0.05, 0.02}}, mass{{2.0, 0.7, 5.0}};
+  Eigen::MatrixXd part{{1.0, -0.3}, {0.4, 0.9}, {-0.8, 0.2}};   // modes × inputs
+  Eigen::MatrixXd rows{{0.5, -1.2, 0.3}, {1.0, 0.7, -0.4}};     // gears × modes
+};
+
+// Inputs of `n` samples from `first` on, smooth with some roughness (forces ~ 1e3).
+stream::Chunk inputs(long first, int n) {
+  stream::Chunk u(n, 2, kDt);
+  u.first_step = first;
+  u.rows = n;
+  for (int i = 0; i < n; ++i) {
+    const double t = static_cast<double>(first + i) * kDt;
+    u.data(i, 0) = 1e3 * std::sin(40.0 * t) + 50.0 * std::cos(900.0 * t);
+    u.data(i, 1) = -7e2 * std::cos(25.0 * t) + 30.0 * std::sin(1300.0 * t);
+  }
+  return u;
+}
+
+// The attachments' motion at t by RK4 with 2000 substeps per interval from sample −1 at rest,
+// the modal forces held linearly between the samples of u (sample k at row k − first).
+void reference(const Modes3& s, const stream::Chunk& u, double t, double* w, double* wd) {
+  const int m = static_cast<int>(s.omega.size());
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(m), v = Eigen::VectorXd::Zero(m);
+  auto input = [&](long k, int i) {
+    const long r = k - u.first_step;
+    return r < 0 ? 0.0 : u.data(r, i);  // at rest before the window (first = 0)
+  };
+  auto force = [&](double tt, Eigen::VectorXd& f) {
+    const long k = static_cast<long>(std::floor(tt / kDt + 1e-9));
+    const double a = (tt - static_cast<double>(k) * kDt) / kDt;
+    for (int j = 0; j < m; ++j) {
+      double f0 = 0, f1 = 0;
+      for (int i = 0; i < 2; ++i) f0 += s.part(j, i) * input(k, i), f1 += s.part(j, i) * input(k + 1, i);
+      f(j) = (1 - a) * f0 + a * f1;
+    }
+  };
+  const int sub = 2000;
+  double tt = -kDt;
+  const int steps = static_cast<int>(std::llround((t + kDt) / kDt * sub));
+  const double h = (t + kDt) / steps;
+  Eigen::VectorXd f(m);
+  auto acc = [&](double time, const Eigen::VectorXd& qq, const Eigen::VectorXd& vv, Eigen::VectorXd& out) {
+    force(time, f);
+    for (int j = 0; j < m; ++j)
+      out(j) = f(j) / s.mass(j) - 2 * s.zeta(j) * s.omega(j) * vv(j) - s.omega(j) * s.omega(j) * qq(j);
+  };
+  Eigen::VectorXd a1(m), a2(m), a3(m), a4(m);
+  for (int n = 0; n < steps; ++n, tt += h) {
+    acc(tt, q, v, a1);
+    const Eigen::VectorXd q2 = q + 0.5 * h * v, v2 = v + 0.5 * h * a1;
+    acc(tt + 0.5 * h, q2, v2, a2);
+    const Eigen::VectorXd q3 = q + 0.5 * h * v2, v3 = v + 0.5 * h * a2;
+    acc(tt + 0.5 * h, q3, v3, a3);
+    const Eigen::VectorXd q4 = q + h * v3, v4 = v + h * a3;
+    acc(tt + h, q4, v4, a4);
+    q += h / 6 * (v + 2 * v2 + 2 * v3 + v4);
+    v += h / 6 * (a1 + 2 * a2 + 2 * a3 + a4);
+  }
+  for (int g = 0; g < 2; ++g) {
+    w[g] = s.rows.row(g).dot(q);
+    wd[g] = s.rows.row(g).dot(v);
+  }
+}
+
+}  // namespace
+
+TEST(HigherModes, OnAndBetweenTheSamplesItIsTheModesResponseToTheHeldForces) {
+  const Modes3 s;
+  synth::HigherModes hm(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 64);
+  const stream::Chunk u = inputs(0, 40);
+  hm.setWindow(hm.initialState(), u);
+  double worst = 0, scale = 0, worst_v = 0, scale_v = 0;
+  for (double t : {0.0, 3 * kDt, 3.3 * kDt, 10.71 * kDt, 25.5 * kDt, 38.9 * kDt, 39 * kDt}) {  // samples 0 … 39
+    hm.from(t);
+    double w[2], wd[2], r[2], rd[2];
+    hm.at(t, w, wd);
+    reference(s, u, t, r, rd);
+    for (int g = 0; g < 2; ++g) {
+      worst = std::max(worst, std::abs(w[g] - r[g]));
+      scale = std::max(scale, std::abs(r[g]));
+      worst_v = std::max(worst_v, std::abs(wd[g] - rd[g]));
+      scale_v = std::max(scale_v, std::abs(rd[g]));
+    }
+  }
+  std::printf("against RK4 at dt/2000: displacement %.3e, velocity %.3e of their largest\n", worst / scale,
+              worst_v / scale_v);
+  EXPECT_GT(scale, 0.0);
+  EXPECT_LT(worst, 1e-11 * scale);
+  EXPECT_LT(worst_v, 1e-11 * scale_v);
+}
+
+TEST(HigherModes, RequestsInAnyOrderAfterFromGiveTheSameBits) {
+  const Modes3 s;
+  synth::HigherModes a(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 64), b = a;
+  const stream::Chunk u = inputs(0, 50);
+  a.setWindow(a.initialState(), u);
+  b.setWindow(b.initialState(), u);
+  std::vector<double> times;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> in(10 * kDt, 30 * kDt);
+  for (int i = 0; i < 40; ++i) times.push_back(in(rng));
+  a.from(10 * kDt);
+  b.from(10 * kDt);
+  std::vector<double> wa, wb;
+  for (double t : times) {  // a: as they come (back and forth); b: each alone after a detour
+    double w[2], wd[2];
+    a.at(t, w, wd);
+    wa.insert(wa.end(), {w[0], w[1], wd[0], wd[1]});
+    b.at(29.9 * kDt, w, wd);
+    b.at(t, w, wd);
+    wb.insert(wb.end(), {w[0], w[1], wd[0], wd[1]});
+  }
+  EXPECT_EQ(wa, wb);
+}
+
+TEST(HigherModes, TwoWindowsCarryTheStateOfOne) {
+  const Modes3 s;
+  synth::HigherModes hm(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 64);
+  // One window of 48 samples, committed: the state at sample 47 and its inputs.
+  synth::HigherModesState one = hm.initialState();
+  hm.setWindow(one, inputs(0, 48));
+  hm.commit(one);
+  // Two of 24.
+  synth::HigherModesState two = hm.initialState();
+  hm.setWindow(two, inputs(0, 24));
+  hm.commit(two);
+  hm.setWindow(two, inputs(24, 24));
+  hm.commit(two);
+  EXPECT_EQ(one.step, 48);
+  EXPECT_EQ(two.step, 48);
+  EXPECT_EQ(one.u, two.u);
+  EXPECT_LT((one.x - two.x).cwiseAbs().maxCoeff(), 1e-15 * one.x.cwiseAbs().maxCoeff());
+  // And the motion inside the next window from either is the same.
+  double w1[2], w2[2], v1[2], v2[2];
+  hm.setWindow(one, inputs(48, 8));
+  hm.from(50.5 * kDt);
+  hm.at(50.5 * kDt, w1, v1);
+  hm.setWindow(two, inputs(48, 8));
+  hm.from(50.5 * kDt);
+  hm.at(50.5 * kDt, w2, v2);
+  for (int g = 0; g < 2; ++g) EXPECT_NEAR(w1[g], w2[g], 1e-14 * std::abs(w1[g]));
+}
