@@ -509,7 +509,7 @@ void Simulation::checkState(const SimulationState& st, const std::string& file) 
                   st.coupling.shadow.x0.size() == ref.coupling.shadow.x0.size() &&
                   st.coupling.shadow.k.size() == ref.coupling.shadow.k.size() &&
                   st.coupling.decoupling.size() == ref.coupling.decoupling.size() &&
-                  (!hi_ || st.coupling.hi.step == st.th.step);
+                  (!hi_ || st.coupling.failed_at >= 0 || st.coupling.hi.step == st.th.step);
   if (!ok) throw ConfigError(file, "", "checkpoint state does not fit this model; expected one written by this config");
 }
 

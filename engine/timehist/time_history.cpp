@@ -123,17 +123,6 @@ void TimeHistory::record(int i, const Eigen::VectorXd& x, stream::Chunk& modal,
   }
 }
 
-void TimeHistory::strutForcesAt(double t, const Eigen::VectorXd& x, double* fs) {
-  constexpr int k = kBatchSamples;
-  const int ng = gears();
-  bat_t_[k] = t;
-  attachmentAt(t);
-  for (int g = 0; g < ng; ++g) kinematics(g, t, x, bat_s_[k * ng + g], bat_sd_[k * ng + g]);
-  strutForces(k, 1);
-  checkStrutForces(k);
-  for (int g = 0; g < ng; ++g) fs[g] = bat_f_[k * ng + g];
-}
-
 void TimeHistory::kinematics(int g, double t, const Eigen::VectorXd& x, double& s,
                              double& sd) const {
   const gear::GearParams& gp = gears_[g];

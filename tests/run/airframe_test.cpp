@@ -27,24 +27,7 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 
-// Largest difference of the channels of `b` from the same-named channels of `a`, each
-// relative to its range in `a` (names of `a` that `b` lacks are skipped).
-double maxRelDiff(const MemorySink& a, const MemorySink& b) {
-  EXPECT_EQ(a.rows.size(), b.rows.size());
-  double worst = 0;
-  for (size_t c = 0; c < a.names().size(); ++c) {
-    const int cb = b.column(a.names()[c]);
-    if (cb < 0) continue;
-    double lo = 1e300, hi = -1e300, d = 0;
-    for (size_t i = 0; i < a.rows.size() && i < b.rows.size(); ++i) {
-      lo = std::min(lo, a.rows[i][c + 1]);
-      hi = std::max(hi, a.rows[i][c + 1]);
-      d = std::max(d, std::abs(a.rows[i][c + 1] - b.rows[i][cb]));
-    }
-    worst = std::max(worst, d / std::max(hi - lo, 1e-300));
-  }
-  return worst;
-}
+using taxidyn::testing::maxRelDiff;
 
 // The reference config with its [structure] written as a stick model: nodes N1..N13,
 // elements E1..E12 (weight per length 4608/100), cuts on elements.

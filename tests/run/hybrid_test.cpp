@@ -28,24 +28,12 @@ MemorySink runSets(const std::vector<std::string>& sets) {
   return taxidyn::testing::runToMemory(taxidyn::testing::referenceConfig(sets));
 }
 
-// Largest difference over the channels, each relative to its range in `a`.
-double maxRelDiff(const MemorySink& a, const MemorySink& b, bool loads_only = false) {
-  EXPECT_EQ(a.rows.size(), b.rows.size());
-  double worst = 0;
-  const size_t nc = a.rows[0].size();
-  for (size_t c = 1; c < nc; ++c) {
-    if (loads_only && a.names()[c - 1].find("_fore.") == std::string::npos &&
-        a.names()[c - 1].find("_aft.") == std::string::npos)
-      continue;
-    double lo = 1e300, hi = -1e300, d = 0;
-    for (size_t i = 0; i < a.rows.size(); ++i) {
-      lo = std::min(lo, a.rows[i][c]);
-      hi = std::max(hi, a.rows[i][c]);
-      d = std::max(d, std::abs(a.rows[i][c] - b.rows[i][c]));
-    }
-    worst = std::max(worst, d / (hi - lo));
-  }
-  return worst;
+// Largest difference over the channels (or the load channels only), each relative to its range in `a`.
+double channelDiff(const MemorySink& a, const MemorySink& b, bool loads_only = false) {
+  if (!loads_only) return taxidyn::testing::maxRelDiff(a, b);
+  return taxidyn::testing::maxRelDiff(a, b, [](const std::string& n) {
+    return n.find("_fore.") != std::string::npos || n.find("_aft.") != std::string::npos;
+  });
 }
 
 class NullSink : public stream::Sink {
@@ -66,14 +54,14 @@ TEST(Hybrid, WindowLengthDoesNotChangeOutput) {
     const std::string b = std::string("analysis.synth=") + backend;
     const MemorySink whole = runSets(hybrid({b, "analysis.window=40001"}));
     for (int w : {16, 1000, 4096}) {
-      const double d = maxRelDiff(whole, runSets(hybrid({b, "analysis.window=" + std::to_string(w)})));
+      const double d = channelDiff(whole, runSets(hybrid({b, "analysis.window=" + std::to_string(w)})));
       EXPECT_LT(d, 1e-12) << backend << " window " << w;
     }
   }
 }
 
 TEST(Hybrid, FftAndRecurrenceBackendsAgreeOnTheReference) {
-  const double d = maxRelDiff(runSets(hybrid({"analysis.synth=recurrence"})), runSets(hybrid({"analysis.synth=fft"})));
+  const double d = channelDiff(runSets(hybrid({"analysis.synth=recurrence"})), runSets(hybrid({"analysis.synth=fft"})));
   std::printf("reference, 8/14: fft vs recurrence %.3e of range\n", d);
   EXPECT_LT(d, 1e-12);
 }
@@ -86,7 +74,7 @@ TEST(Hybrid, FftAndRecurrenceBackendsAgreeOnA1200ModeBeam) {
     s.push_back(std::string("analysis.synth=") + b);
     return s;
   };
-  const double d = maxRelDiff(runSets(with("recurrence")), runSets(with("fft")), true);
+  const double d = channelDiff(runSets(with("recurrence")), runSets(with("fft")), true);
   std::printf("600 elements, 8/1202: fft vs recurrence %.3e of range\n", d);
   EXPECT_LT(d, 1e-12);
 }
@@ -101,7 +89,7 @@ TEST(Hybrid, EqualsTheDirectTimeHistoryToDiscretizationErrorAtSecondOrder) {
     auto h = common, d = common;
     h.push_back("analysis.method=hybrid");
     d.push_back("analysis.method=time-history");
-    gaps.push_back(maxRelDiff(runSets(d), runSets(h), true));
+    gaps.push_back(channelDiff(runSets(d), runSets(h), true));
   }
   for (size_t k = 0; k + 1 < gaps.size(); ++k) {
     const double rate = std::log2(gaps[k] / gaps[k + 1]);
@@ -178,11 +166,11 @@ TEST(Hybrid, CoarserSynthesisStepIsWindowInvariantAndSecondOrder) {
     const std::string key = std::string("analysis.fd_dt=") + fd;
     const MemorySink whole = runSets(hybrid({key, "motion.duration=6.0", "analysis.window=24001"}));
     for (const char* w : {"16", "1000"}) {
-      EXPECT_LT(maxRelDiff(whole, runSets(hybrid({key, "motion.duration=6.0", std::string("analysis.window=") + w}))),
+      EXPECT_LT(channelDiff(whole, runSets(hybrid({key, "motion.duration=6.0", std::string("analysis.window=") + w}))),
                 1e-12)
           << fd << " window " << w;
     }
-    err.push_back(maxRelDiff(fine, whole, true));
+    err.push_back(channelDiff(fine, whole, true));
   }
   for (size_t k = 0; k + 1 < err.size(); ++k) {
     const double rate = std::log2(err[k] / err[k + 1]);
@@ -245,8 +233,8 @@ TEST(Hybrid, DefaultToleranceKeepsTheIntegratorWellBelowTheHoldError) {
   const MemorySink def = runSets(hybrid({}));
   const MemorySink tight = runSets(hybrid({"analysis.tolerance=1e-11"}));
   const MemorySink half = runSets(hybrid({"analysis.dt=0.000125", "analysis.tolerance=1e-11"}));
-  const double integration = maxRelDiff(tight, def);
-  const double hold = maxRelDiff(tight, half) * 4.0 / 3.0;  // error of the dt run, Richardson
+  const double integration = channelDiff(tight, def);
+  const double hold = channelDiff(tight, half) * 4.0 / 3.0;  // error of the dt run, Richardson
   std::printf("hybrid 8/14, default tolerance: integration error %.3e, hold error %.3e of range (ratio %.3f)\n",
               integration, hold, integration / hold);
   EXPECT_LT(integration, 0.1 * hold);

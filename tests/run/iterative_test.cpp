@@ -39,25 +39,6 @@ std::vector<std::string> with(std::vector<std::string> base, const std::vector<s
   return base;
 }
 
-// Largest difference over the channels, each relative to its range in `a`; the channel in `worst`.
-double maxRelDiff(const MemorySink& a, const MemorySink& b, std::string* worst = nullptr) {
-  EXPECT_EQ(a.rows.size(), b.rows.size());
-  double most = 0;
-  for (size_t c = 1; c < a.rows[0].size(); ++c) {
-    double lo = 1e300, hi = -1e300, d = 0;
-    for (size_t i = 0; i < a.rows.size(); ++i) {
-      lo = std::min(lo, a.rows[i][c]);
-      hi = std::max(hi, a.rows[i][c]);
-      d = std::max(d, std::abs(a.rows[i][c] - b.rows[i][c]));
-    }
-    if (d / (hi - lo) > most) {
-      most = d / (hi - lo);
-      if (worst) *worst = a.names()[c - 1];
-    }
-  }
-  return most;
-}
-
 // Largest |a − b| of one channel over the rows.
 double maxAbsDiff(const MemorySink& a, const MemorySink& b, const std::string& name) {
   const size_t c = static_cast<size_t>(std::find(a.names().begin(), a.names().end(), name) - a.names().begin()) + 1;
@@ -81,7 +62,7 @@ TEST(Iterative, EightOfFourteenIsTheDirectFourteenToTheHoldsSecondOrderError) {
     const Result d = runSets(with(kDirect14, common));
     const Result it = runSets(with(kIterative, common));
     std::string worst;
-    err.push_back(maxRelDiff(d.out, it.out, &worst));
+    err.push_back(maxRelDiff(d.out, it.out, {}, &worst));
     std::printf("iterative 8/14 vs direct-14, dt = %s: %.3e of range (%s); passes per window %.3f (most %ld)\n", dt,
                 err.back(), worst.c_str(), static_cast<double>(it.stats.iterations) / it.stats.windows,
                 it.stats.most_iterations);

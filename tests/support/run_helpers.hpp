@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -60,6 +61,31 @@ inline double staticChannel(const run::Simulation& sim, const std::string& name)
 }
 
 // Runs a config to the end and keeps the output rows.
+// Largest difference of the channels of `b` from the same-named channels of `a`, each
+// relative to its range in `a`: only the channels `keep` accepts (every one without it);
+// names of `a` that `b` lacks are skipped. `worst`, if given, gets the channel's name.
+inline double maxRelDiff(const MemorySink& a, const MemorySink& b,
+                         const std::function<bool(const std::string&)>& keep = {}, std::string* worst = nullptr) {
+  EXPECT_EQ(a.rows.size(), b.rows.size());
+  double most = 0;
+  for (size_t c = 0; c < a.names().size(); ++c) {
+    const int cb = b.column(a.names()[c]);
+    if (cb < 0 || (keep && !keep(a.names()[c]))) continue;
+    double lo = 1e300, hi = -1e300, d = 0;
+    for (size_t i = 0; i < a.rows.size() && i < b.rows.size(); ++i) {
+      lo = std::min(lo, a.rows[i][c + 1]);
+      hi = std::max(hi, a.rows[i][c + 1]);
+      d = std::max(d, std::abs(a.rows[i][c + 1] - b.rows[i][cb]));
+    }
+    const double rel = d / std::max(hi - lo, 1e-300);
+    if (rel > most) {
+      most = rel;
+      if (worst) *worst = a.names()[c];
+    }
+  }
+  return most;
+}
+
 inline MemorySink runToMemory(const config::RunConfig& cfg) {
   const run::Model model = run::buildModel(cfg);
   run::Simulation sim(model);

@@ -95,9 +95,6 @@ class TimeHistory {
   // at the end of every process() call and each call recomputes its first stage (the
   // input may have changed since the state was made).
   void setAttachmentInput(AttachmentInput* input) { input_ = input; }
-  // Strut forces of every gear (total) at time t of the state x, as process() computes
-  // them at a sample, into fs[g] [force].
-  void strutForcesAt(double t, const Eigen::VectorXd& x, double* fs);
 
   // Runway position of gear g at time t [length].
   double gearPosition(int g, double t) const { return x0_[g] + motion_.distance(t); }
