@@ -37,6 +37,9 @@ find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)  # the binary modal format's JSON sidecar
+# Spectra (header-only, Debian's libspectra-dev): shift-invert Lanczos for the lowest
+# modes of large stick models, where a dense eigensolution of every DOF costs seconds.
+find_package(spectra REQUIRED)
 find_package(Threads REQUIRED)
 
 # A static executable starts in a third of the time of one that loads eight shared
@@ -89,7 +92,7 @@ taxidyn_stage(common taxidyn_spdlog)
 # never read) lets the compiler vectorize their selects.
 set_source_files_properties(engine/common/vecmath.cpp PROPERTIES
   COMPILE_OPTIONS "-ffp-contract=off;-fno-trapping-math")
-taxidyn_stage(structure taxidyn_common)
+taxidyn_stage(structure taxidyn_common Spectra::Spectra)
 taxidyn_stage(runway taxidyn_common)
 # The ISO 8608 block kernel is built for AVX2 and the baseline: without FMA contraction
 # both give the same bits, so a profile does not depend on the machine's instruction set.

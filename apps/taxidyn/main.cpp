@@ -94,7 +94,7 @@ int cmdSweep(Options& o) {
 
 int cmdModes(const Options& o) {
   const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
-  const run::Model model = run::buildModel(cfg);
+  const run::Model model = run::buildModel(cfg, nullptr, true);
   const structure::ModalModel& m = model.modes;
   if (!o.save.empty()) {
     run::saveModalModel(model, o.save);
@@ -117,7 +117,7 @@ int cmdModes(const Options& o) {
 // modes) and in all modes.
 int cmdStatic(const Options& o) {
   const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
-  const run::Model model = run::buildModel(cfg);
+  const run::Model model = run::buildModel(cfg, nullptr, true);
   const int all = model.modes.modes();
   // All modes: the same modal model (its eigensolution is most of the cost), the
   // direct method in every mode, the statics solved again in them.

@@ -65,14 +65,14 @@ structure::ModalModel importedModel(const config::RunConfig& cfg, std::shared_pt
 
 }  // namespace
 
-std::shared_ptr<const structure::ModeShapes> ModeCache::get(const structure::StickParams& p) {
-  const std::string key = structure::fingerprint(p);
+std::shared_ptr<const structure::ModeShapes> ModeCache::get(const structure::StickParams& p, int count) {
+  const std::string key = structure::fingerprint(p) + "\nmodes " + std::to_string(count);
   auto it = shapes_.find(key);
   if (it != shapes_.end()) {
     ++hits_;
     return it->second;
   }
-  auto sh = std::make_shared<const structure::ModeShapes>(structure::solveModes(structure::StickModel(p)));
+  auto sh = std::make_shared<const structure::ModeShapes>(structure::solveModes(structure::StickModel(p), count));
   ++solved_;
   shapes_.emplace(key, sh);
   return sh;
@@ -125,10 +125,16 @@ std::string importKey(const config::RunConfig& cfg) {
 }  // namespace
 
 std::string modelKey(const config::RunConfig& cfg) {
-  return cfg.importedStructure() ? "imported\n" + importKey(cfg) : "stick\n" + structure::fingerprint(cfg.stick);
+  return cfg.importedStructure() ? "imported\n" + importKey(cfg)
+                                 : "stick\n" + structure::fingerprint(cfg.stick) + "\nmodes " + std::to_string(modesUsed(cfg));
 }
 
-Model buildModel(const config::RunConfig& cfg, ModeCache* cache) {
+int modesUsed(const config::RunConfig& cfg) {
+  const config::AnalysisParams& a = cfg.analysis;
+  return a.synthesizes() ? std::max(a.th_modes, a.fd_modes) : a.th_modes;
+}
+
+Model buildModel(const config::RunConfig& cfg, ModeCache* cache, bool all_modes) {
   Model m{cfg, {}, {}, {}, {}};
   std::string note;
   try {
@@ -148,10 +154,19 @@ Model buildModel(const config::RunConfig& cfg, ModeCache* cache) {
     } else {
       // The producer: the stick model (a beam is one), its modes, the run's rows and maps.
       const structure::StickModel stick(cfg.stick);
+      const int used = modesUsed(cfg);
+      for (const char* key : {"th_modes", "fd_modes"}) {
+        const int v = std::string(key) == "th_modes" ? cfg.analysis.th_modes : cfg.analysis.fd_modes;
+        if (v > stick.dofs() && (key[0] == 't' || cfg.analysis.synthesizes()))
+          throw ConfigError("", std::string("analysis.") + key,
+                            "got " + std::to_string(v) + "; expected at most the model's " +
+                                std::to_string(stick.dofs()) + " modes");
+      }
+      const int count = all_modes ? 0 : used;
       if (cache) {
-        m.modes = structure::buildModalModel(stick, *cache->get(cfg.stick), cfg.request());
+        m.modes = structure::buildModalModel(stick, *cache->get(cfg.stick, count), cfg.request());
       } else {
-        m.modes = structure::buildModalModel(stick, structure::solveModes(stick), cfg.request());
+        m.modes = structure::buildModalModel(stick, structure::solveModes(stick, count), cfg.request());
       }
     }
     if (cfg.lift.enabled()) {

@@ -1,7 +1,14 @@
 #include "taxidyn/structure/modal_model.hpp"
 
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <Spectra/MatOp/SparseSymMatProd.h>
+#include <Spectra/SymGEigsShiftSolver.h>
+
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/text.hpp"
@@ -169,22 +176,104 @@ void fixSign(const StickModel& s, Eigen::Ref<Eigen::VectorXd> v) {
 
 }  // namespace
 
-ModeShapes solveModes(const StickModel& s) {
+namespace {
+
+// P·(K − σM)⁻¹·x for Spectra's shift-invert mode, by a sparse LDLᵀ factorization (with
+// σ < 0 and K positive semi-definite, K − σM is positive definite), where P removes the
+// rigid modes' part (P = I − Φr·(ΦrᵀMΦr)⁻¹·(MΦr)ᵀ, M-orthogonal): the iteration sees the
+// flexible modes only, and the solve's round-off along the rigid modes, amplified by
+// 1/|σ|, goes with them.
+class FlexibleShiftInvert {
+ public:
+  using Scalar = double;
+  FlexibleShiftInvert(const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatrix<double>& M,
+                      const Eigen::MatrixXd& rigid)
+      : K_(K), M_(M), rigid_(rigid), m_rigid_(M * rigid) {
+    g_inv_ = (rigid_.transpose() * m_rigid_).inverse();
+  }
+  Eigen::Index rows() const { return K_.rows(); }
+  Eigen::Index cols() const { return K_.cols(); }
+  void set_shift(double sigma) {
+    ldlt_.compute(K_ - sigma * M_);
+    if (ldlt_.info() != Eigen::Success)
+      throw std::runtime_error("the sparse eigensolver could not factor K − σM (σ = " + shortest(sigma) + ")");
+  }
+  void perform_op(const double* x, double* y) const {
+    Eigen::Map<const Eigen::VectorXd> in(x, rows());
+    Eigen::Map<Eigen::VectorXd> out(y, rows());
+    out = ldlt_.solve(in);
+    out -= rigid_ * (g_inv_ * (m_rigid_.transpose() * out));
+  }
+
+ private:
+  const Eigen::SparseMatrix<double>& K_;
+  const Eigen::SparseMatrix<double>& M_;
+  Eigen::MatrixXd rigid_, m_rigid_, g_inv_;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;
+};
+
+// Any σ < 0 keeps K − σM definite (the rigid modes are projected out, so it need not be
+// near them); the first flexible modes of an aircraft are at ω² ~ 1–1e4 (rad/s)².
+constexpr double kShift = -0.1;
+
+// The lowest `count` flexible eigenpairs of K φ = λ M φ (M-orthogonal to `rigid`),
+// ascending, by shift-invert Lanczos.
+void lowestFlexible(const Eigen::SparseMatrix<double>& Ks, const Eigen::SparseMatrix<double>& Ms,
+                    const Eigen::MatrixXd& rigid, int count, Eigen::VectorXd& lam, Eigen::MatrixXd& vec) {
+  FlexibleShiftInvert op(Ks, Ms, rigid);
+  Spectra::SparseSymMatProd<double> bop(Ms);
+  const int n = static_cast<int>(Ks.rows());
+  const int ncv = std::min(n - static_cast<int>(rigid.cols()), std::max(2 * count + 1, count + 20));
+  Spectra::SymGEigsShiftSolver<FlexibleShiftInvert, Spectra::SparseSymMatProd<double>, Spectra::GEigsMode::ShiftInvert>
+      eigs(op, bop, count, ncv, kShift);
+  // A start vector without rigid content (Spectra's default is random: the same every run).
+  Eigen::VectorXd v0 = Eigen::VectorXd::LinSpaced(n, 1.0, 2.0).array().sin();
+  Eigen::VectorXd p0(n);
+  op.set_shift(kShift);
+  op.perform_op(v0.data(), p0.data());
+  eigs.init(p0.data());
+  eigs.compute(Spectra::SortRule::LargestMagn, 1000, 1e-13);
+  if (eigs.info() != Spectra::CompInfo::Successful)
+    throw std::runtime_error("the sparse eigensolver did not converge for the lowest " + std::to_string(count) + " modes");
+  const Eigen::VectorXd l = eigs.eigenvalues();
+  const Eigen::MatrixXd v = eigs.eigenvectors();
+  std::vector<int> order(static_cast<size_t>(l.size()));
+  for (int i = 0; i < l.size(); ++i) order[static_cast<size_t>(i)] = i;
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return l(a) < l(b); });
+  lam.resize(l.size());
+  vec.resize(n, l.size());
+  for (int i = 0; i < l.size(); ++i) {
+    lam(i) = l(order[static_cast<size_t>(i)]);
+    vec.col(i) = v.col(order[static_cast<size_t>(i)]);
+  }
+}
+
+}  // namespace
+
+ModeShapes solveModes(const StickModel& s, int count, EigenSolver how) {
   const int n = s.dofs();
-  const Eigen::MatrixXd& K = s.K();
-  const Eigen::MatrixXd& M = s.M();
   const double sym = s.symmetryFactor();
   const bool roll = s.hasB() && !s.params().symmetric;
   const int nr = roll ? 3 : 2;
+  if (how == EigenSolver::Auto)
+    how = n >= kSparseDofs && count > 0 && 8 * count <= n ? EigenSolver::Sparse : EigenSolver::Dense;
+  const bool sparse = how == EigenSolver::Sparse;
+  // M·v: by the dense matrix on the dense path (its arithmetic as it always was), the
+  // sparse one on the sparse path (a large model has no dense matrices).
+  auto Mv = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
+    if (sparse) return s.Msparse() * v;
+    return s.M() * v;
+  };
 
   // Rigid modes, constructed: bounce (w = 1), pitch about the cg (w = x − x_cg, a = 1),
   // roll about the cg (w = y − y_cg, b = 1). Pitch is the x field made M-orthogonal to
   // bounce (that is what x_cg does); roll is Gram–Schmidt against both.
+  const int nm = sparse ? std::clamp(count, nr + 1, n - 1) : n;  // modes returned
   ModeShapes out;
-  out.phi.setZero(n, n);
-  out.kind.assign(n, ModeKind::Flexible);
-  out.omega.setZero(n);
-  out.gen_mass.setOnes(n);
+  out.phi.setZero(n, nm);
+  out.kind.assign(nm, ModeKind::Flexible);
+  out.omega.setZero(nm);
+  out.gen_mass.setOnes(nm);
   out.kind[0] = ModeKind::Bounce;
   out.kind[1] = ModeKind::Pitch;
   for (int k = 0; k < s.nodes(); ++k) {
@@ -198,29 +287,46 @@ ModeShapes solveModes(const StickModel& s) {
     }
   }
   Eigen::VectorXd mr(nr);  // φᵀMφ of the structure as given (half, in a half-model)
-  mr(0) = out.phi.col(0).dot(M * out.phi.col(0));
-  mr(1) = out.phi.col(1).dot(M * out.phi.col(1));
+  mr(0) = out.phi.col(0).dot(Mv(out.phi.col(0)));
+  mr(1) = out.phi.col(1).dot(Mv(out.phi.col(1)));
   if (roll) {
     out.kind[2] = ModeKind::Roll;
     for (int r = 0; r < 2; ++r) {
-      out.phi.col(2) -= (out.phi.col(r).dot(M * out.phi.col(2)) / mr(r)) * out.phi.col(r);
+      out.phi.col(2) -= (out.phi.col(r).dot(Mv(out.phi.col(2))) / mr(r)) * out.phi.col(r);
     }
-    mr(2) = out.phi.col(2).dot(M * out.phi.col(2));
+    mr(2) = out.phi.col(2).dot(Mv(out.phi.col(2)));
   }
   for (int r = 0; r < nr; ++r) out.gen_mass(r) = sym * mr(r);
 
   // Flexible modes: the generalized eigenproblem; its lowest nr span the rigid space.
-  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(K, M);
-  const Eigen::VectorXd& lam = es.eigenvalues();
-  const Eigen::MatrixXd& vec = es.eigenvectors();
-  for (int j = nr; j < n; ++j) {
-    Eigen::VectorXd v = vec.col(j);
+  Eigen::VectorXd lam;
+  Eigen::MatrixXd vec;
+  int first = nr;  // column of vec (and entry of lam) of the first flexible mode
+  if (sparse) {
+    lowestFlexible(s.Ksparse(), s.Msparse(), out.phi.leftCols(nr), nm - nr, lam, vec);
+    first = 0;
+    // A mechanism (a large model's check() leaves it to this): a flexible mode at zero
+    // frequency, its eigenvalue round-off about 0.
+    if (!(lam(0) > 1e-6 * std::abs(kShift)))
+      throw ConfigError("", s.params().key,
+                        "the stiffness is singular beyond the rigid-body modes (a flexible mode at ω² = " +
+                            shortest(lam(0)) + "); expected a structure held together (a mechanism: an element "
+                            "without gj?)");
+  } else {
+    Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(s.K(), s.M());
+    lam = es.eigenvalues();
+    vec = es.eigenvectors();
+  }
+  for (int j = nr; j < nm; ++j) {
+    const int k = j - nr + first;
+    Eigen::VectorXd v = vec.col(k);
     // Remove any rigid content left by round-off, then unit generalized mass (whole aircraft).
-    for (int r = 0; r < nr; ++r) v -= (out.phi.col(r).dot(M * v) / mr(r)) * out.phi.col(r);
-    v /= std::sqrt(sym == 1.0 ? v.dot(M * v) : sym * v.dot(M * v));
+    for (int r = 0; r < nr; ++r) v -= (out.phi.col(r).dot(Mv(v)) / mr(r)) * out.phi.col(r);
+    const double vmv = v.dot(Mv(v));
+    v /= std::sqrt(sym == 1.0 ? vmv : sym * vmv);
     fixSign(s, v);
     out.phi.col(j) = v;
-    out.omega(j) = std::sqrt(std::max(lam(j), 0.0));
+    out.omega(j) = std::sqrt(std::max(lam(k), 0.0));
   }
   return out;
 }
@@ -371,7 +477,8 @@ class MapBuilder {
     }
     out_.map_a.row(row) = z.transpose() * sh_.phi;
     // Modal damping forces C·u̇ = M Σ_j φ_j 2ζ_jω_j q̇_j at the free body's DOFs.
-    const Eigen::RowVectorXd rm = rho.transpose() * s_.M() * sh_.phi;
+    const Eigen::RowVectorXd rm = s_.dense() ? Eigen::RowVectorXd(rho.transpose() * s_.M() * sh_.phi)
+                                             : Eigen::RowVectorXd((s_.Msparse() * rho).transpose() * sh_.phi);
     out_.map_v.row(row) = rm.cwiseProduct((2.0 * m_.zeta.cwiseProduct(m_.omega)).transpose());
     out_.map_c(row) = c;
     for (size_t g = 0; g < gear_nodes.size(); ++g) {

@@ -1,6 +1,7 @@
 #include "taxidyn/structure/stick.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -62,7 +63,35 @@ int singularDof(const Eigen::MatrixXd& a) {
   return static_cast<int>(at);
 }
 
+// The same for a large sparse matrix: LDLT in a fill-reducing order; the DOF of the
+// smallest pivot.
+int singularDof(const Eigen::SparseMatrix<double>& a) {
+  const Eigen::VectorXd s = a.diagonal().cwiseSqrt().cwiseInverse();
+  const Eigen::SparseMatrix<double> as = s.asDiagonal() * a * s.asDiagonal();
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(as);
+  if (ldlt.info() == Eigen::Success && ldlt.vectorD().minCoeff() > 1e-11) return -1;
+  if (ldlt.info() != Eigen::Success) return 0;
+  Eigen::Index at = 0;
+  ldlt.vectorD().minCoeff(&at);
+  // Pivot `at` of P·A·Pᵀ is the DOF that P moves there.
+  const Eigen::VectorXi& p = ldlt.permutationP().indices();
+  for (int i = 0; i < p.size(); ++i) {
+    if (p(i) == at) return i;
+  }
+  return 0;
+}
+
 }  // namespace
+
+const Eigen::MatrixXd& StickModel::K() const {
+  if (K_.size() == 0) K_ = Eigen::MatrixXd(Ks_);
+  return K_;
+}
+
+const Eigen::MatrixXd& StickModel::M() const {
+  if (M_.size() == 0) M_ = Eigen::MatrixXd(Ms_);
+  return M_;
+}
 
 std::string fingerprint(const StickParams& p) {
   std::string f;
@@ -193,9 +222,28 @@ StickModel::StickModel(StickParams params) : p_(std::move(params)) {
     }
   }
 
-  // Elements: local matrices, the map from global node DOFs, assembly.
-  K_.setZero(ndof_, ndof_);
-  M_.setZero(ndof_, ndof_);
+  // Elements: local matrices, the map from global node DOFs, assembly (into the dense
+  // matrices of a small model, or triplets of the sparse ones).
+  const bool small = dense();
+  if (small) {
+    K_.setZero(ndof_, ndof_);
+    M_.setZero(ndof_, ndof_);
+  }
+  std::vector<Eigen::Triplet<double>> kt, mt;
+  auto addK = [&](int i, int j, double v) {
+    if (small) {
+      K_(i, j) += v;
+    } else {
+      kt.emplace_back(i, j, v);
+    }
+  };
+  auto addM = [&](int i, int j, double v) {
+    if (small) {
+      M_(i, j) += v;
+    } else {
+      mt.emplace_back(i, j, v);
+    }
+  };
   pgrav_.setZero(ndof_);
   for (int e = 0; e < elements(); ++e) {
     const StickElement& el = p_.elements[e];
@@ -222,8 +270,8 @@ StickModel::StickModel(StickParams params) : p_(std::move(params)) {
       pgrav_(dd(i)) -= wg(i);
       for (int j = 0; j < 6; ++j) {
         if (dd(j) < 0) continue;
-        K_(dd(i), dd(j)) += kg(i, j);
-        M_(dd(i), dd(j)) += mg(i, j);
+        addK(dd(i), dd(j), kg(i, j));
+        addM(dd(i), dd(j), mg(i, j));
       }
     }
   }
@@ -236,9 +284,18 @@ StickModel::StickModel(StickParams params) : p_(std::move(params)) {
       if (dd(r) < 0) continue;
       pgrav_(dd(r)) -= lm.mass * p_.gravity * t(r);
       for (int c = 0; c < 3; ++c) {
-        if (dd(c) >= 0) M_(dd(r), dd(c)) += ml(r, c);
+        if (dd(c) >= 0) addM(dd(r), dd(c), ml(r, c));
       }
     }
+  }
+  if (small) {
+    Ks_ = K_.sparseView();
+    Ms_ = M_.sparseView();
+  } else {
+    Ks_.resize(ndof_, ndof_);
+    Ms_.resize(ndof_, ndof_);
+    Ks_.setFromTriplets(kt.begin(), kt.end());  // duplicates summed
+    Ms_.setFromTriplets(mt.begin(), mt.end());
   }
 
   // Mass and its centre through the consistent mass: the w = 1 field and the x and y
@@ -251,7 +308,7 @@ StickModel::StickModel(StickParams params) : p_(std::move(params)) {
     fy(i) = p_.nodes[i].y;
     if (bdof_[i] >= 0) fy(bdof_[i]) = 1.0;
   }
-  const Eigen::VectorXd m1 = M_ * one;
+  const Eigen::VectorXd m1 = small ? Eigen::VectorXd(M_ * one) : Eigen::VectorXd(Ms_ * one);
   mass_ = one.dot(m1);
   xcg_ = m1.dot(fx) / mass_;
   ycg_ = p_.symmetric ? 0.0 : m1.dot(fy) / mass_;
@@ -279,8 +336,9 @@ void StickModel::check() const {
                             " by elements; expected one connected structure");
   }
   // Every DOF carries mass.
+  const Eigen::VectorXd mdiag = Ms_.diagonal(), kdiag = Ks_.diagonal();
   for (int i = 0; i < ndof_; ++i) {
-    if (!(M_(i, i) > 0.0))
+    if (!(mdiag(i) > 0.0))
       throw ConfigError("", key, "DOF " + dofText(i) +
                                      " carries no mass; expected mass on every DOF (give the elements there a polar "
                                      "inertia, or the node a lumped rotary inertia)");
@@ -288,7 +346,7 @@ void StickModel::check() const {
   // ... in every direction: the end of an oblique element without polar inertia has mass
   // on a and b but none on its twist, a combination of the two (the eigensolver's
   // Cholesky of M then fails and the modes turn NaN).
-  if (const int i = singularDof(M_); i >= 0)
+  if (const int i = dense() ? singularDof(M_) : singularDof(Ms_); i >= 0)
     throw ConfigError("", key, "a motion at DOF " + dofText(i) +
                                    " that carries no mass (the mass matrix is singular); expected mass on every DOF "
                                    "(give the elements there a polar inertia, or the node a lumped rotary inertia)");
@@ -306,10 +364,13 @@ void StickModel::check() const {
     }
   }
   for (int i = 0; i < ndof_; ++i) {
-    if (!(K_(i, i) > 0.0))
+    if (!(kdiag(i) > 0.0))
       throw ConfigError("", key, "DOF " + dofText(i) +
                                      " has no stiffness; expected every DOF held by an element (torsion needs gj)");
   }
+  // A large model is checked for mechanisms by its eigensolution instead (solveModes:
+  // a flexible mode at zero frequency).
+  if (!dense()) return;
   const Eigen::MatrixXd mr = M_ * r;
   const double scale = K_.diagonal().maxCoeff() / M_.diagonal().maxCoeff();
   if (const int i = singularDof(K_ + scale * mr * (r.transpose() * mr).inverse() * mr.transpose()); i >= 0)

@@ -38,8 +38,9 @@ struct Model {
 // too, with its grids.
 class ModeCache {
  public:
-  // The shapes of `p`, solved on the first call for its fingerprint.
-  std::shared_ptr<const structure::ModeShapes> get(const structure::StickParams& p);
+  // The shapes of `p` (`count` modes wanted, 0: all; structure::solveModes), solved on
+  // the first call for its fingerprint and count.
+  std::shared_ptr<const structure::ModeShapes> get(const structure::StickParams& p, int count = 0);
   int solved() const { return solved_; }   // eigensolutions computed, imports read [-]
   int hits() const { return hits_; }       // calls answered from the cache [-]
 
@@ -58,8 +59,12 @@ class ModeCache {
 };
 
 // Throws ConfigError (file = cfg.file) when the model cannot be built. With a cache, a
-// stick model's modes and an imported model come from it.
-Model buildModel(const config::RunConfig& cfg, ModeCache* cache = nullptr);
+// stick model's modes and an imported model come from it. A stick model has the modes
+// the run uses (its time history's and its synthesis's: a large model solves only
+// those), or every mode with all_modes (listing and comparing them).
+Model buildModel(const config::RunConfig& cfg, ModeCache* cache = nullptr, bool all_modes = false);
+// The modes of a stick model the run of `cfg` uses, rigid ones included [-].
+int modesUsed(const config::RunConfig& cfg);
 // What a cache keys the config's structure by: two configs with the same key share it.
 std::string modelKey(const config::RunConfig& cfg);
 

@@ -75,7 +75,15 @@ struct ModeShapes {
   Eigen::VectorXd omega, gen_mass;  // gen_mass of the whole aircraft (× symmetry factor)
   Eigen::MatrixXd phi;
 };
-ModeShapes solveModes(const StickModel& s);
+// How the flexible modes are solved for: every one by the dense generalized
+// eigensolver (Eigen), or the lowest by shift-invert Lanczos on the sparse matrices
+// (Spectra: memory and time grow with DOFs × modes, not DOFs³). Auto: sparse when only
+// a few of many are wanted (kSparseDofs DOFs or more, count ≤ DOFs / 8), else dense.
+enum class EigenSolver { Auto, Dense, Sparse };
+inline constexpr int kSparseDofs = 400;
+// count: the modes wanted, rigid ones included (0: all). The dense solver returns all of
+// them whatever count; the sparse one the lowest count (≥ the rigid modes + 1).
+ModeShapes solveModes(const StickModel& s, int count = 0, EigenSolver how = EigenSolver::Auto);
 
 // The modal model of a stick model for the rows and channels a run requests.
 ModalModel buildModalModel(const StickModel& s, const ModeShapes& shapes, const ModelRequest& req);

@@ -4,6 +4,7 @@
 // assembly and its checks; the only code that knows element matrices (with
 // modal_model.cpp, which builds the recovery maps from them).
 #include <Eigen/Dense>
+#include <Eigen/SparseCore>
 #include <string>
 #include <vector>
 
@@ -99,8 +100,15 @@ class StickModel {
   Eigen::Matrix3d lumpedMatrix(int i) const;
   Eigen::Matrix<int, 3, 1> dofs3(int node) const;  // [w, a, b] of a node (−1 where absent)
 
-  const Eigen::MatrixXd& K() const { return K_; }
-  const Eigen::MatrixXd& M() const { return M_; }
+  // Stiffness and mass matrices. Models up to kDenseDofs DOFs assemble them dense (and
+  // everything that uses them keeps its arithmetic); larger ones sparse, the dense
+  // forms made on first use (a dense eigensolution of every mode needs them).
+  static constexpr int kDenseDofs = 1500;
+  const Eigen::MatrixXd& K() const;
+  const Eigen::MatrixXd& M() const;
+  const Eigen::SparseMatrix<double>& Ksparse() const { return Ks_; }
+  const Eigen::SparseMatrix<double>& Msparse() const { return Ms_; }
+  bool dense() const { return ndof_ <= kDenseDofs; }
   // Consistent nodal load of the structure's own weight (elements and lumped masses, down).
   const Eigen::VectorXd& gravityLoad() const { return pgrav_; }
   // Local end forces of element e's weight, m_e·g_e with g_e = g on the w rows (up).
@@ -125,7 +133,8 @@ class StickModel {
   std::vector<int> bdof_;  // global index of b per node, −1 if absent
   std::vector<Eigen::Matrix<double, 6, 6>> ke_, me_, tr_;
   std::vector<double> len_;
-  Eigen::MatrixXd K_, M_;
+  mutable Eigen::MatrixXd K_, M_;
+  Eigen::SparseMatrix<double> Ks_, Ms_;
   Eigen::VectorXd pgrav_;
   double mass_ = 0, xcg_ = 0, ycg_ = 0, size_ = 0;
 };
