@@ -69,6 +69,7 @@ long HigherModes::interval(double t, double& tau) const {
 void HigherModes::modalForce(long k, Eigen::VectorXd& f) const {
   // Rows beyond the extrapolated one hold it.
   const long r = std::min<long>(k - (n0_ - 1), rows_in_ + 1);
+  if (m_ == 0) return;
   // A few inputs: by hand (Eigen's matrix-vector product costs more at these sizes).
   const double* u = &u_(r, 0);
   const int ni = static_cast<int>(part_.cols());

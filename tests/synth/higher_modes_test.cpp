@@ -44,7 +44,8 @@ void reference(const Modes3& s, const stream::Chunk& u, double t, double* w, dou
   Eigen::VectorXd q = Eigen::VectorXd::Zero(m), v = Eigen::VectorXd::Zero(m);
   auto input = [&](long k, int i) {
     const long r = k - u.first_step;
-    return r < 0 ? 0.0 : u.data(r, i);  // at rest before the window (first = 0)
+    if (r < 0) return 0.0;  // at rest before the window (first = 0)
+    return u.data(std::min<long>(r, u.rows - 1), i);  // past the last sample: weight 0 at it
   };
   auto force = [&](double tt, Eigen::VectorXd& f) {
     const long k = static_cast<long>(std::floor(tt / kDt + 1e-9));
