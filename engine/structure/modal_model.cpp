@@ -256,7 +256,7 @@ ModeShapes solveModes(const StickModel& s, int count, EigenSolver how) {
   const bool roll = s.hasB() && !s.params().symmetric;
   const int nr = roll ? 3 : 2;
   if (how == EigenSolver::Auto)
-    how = n >= kSparseDofs && count > 0 && 8 * count <= n ? EigenSolver::Sparse : EigenSolver::Dense;
+    how = n >= kSparseDofs && count > 0 && 4 * count <= n ? EigenSolver::Sparse : EigenSolver::Dense;
   const bool sparse = how == EigenSolver::Sparse;
   // M·v: by the dense matrix on the dense path (its arithmetic as it always was), the
   // sparse one on the sparse path (a large model has no dense matrices).

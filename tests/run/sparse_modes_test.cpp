@@ -1,5 +1,5 @@
 // The sparse eigensolver (shift-invert Lanczos on the sparse matrices, issue 16) against
-// the dense one, the oracle: the lowest modes of the 12-, 120- and 600-element beams and
+// the dense solver in long double, the oracle, and in double: the lowest modes of the 12- and 120-element beams and
 // of stick models (the demo's, the fighter's full model with roll), frequencies to 1e-10
 // relative and shapes to 1e-8 of their largest entry (both under the sign rule).
 #include <gtest/gtest.h>

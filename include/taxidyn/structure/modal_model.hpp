@@ -78,7 +78,7 @@ struct ModeShapes {
 // How the flexible modes are solved for: every one by the dense generalized
 // eigensolver (Eigen), or the lowest by shift-invert Lanczos on the sparse matrices
 // (Spectra: memory and time grow with DOFs × modes, not DOFs³). Auto: sparse when only
-// a few of many are wanted (kSparseDofs DOFs or more, count ≤ DOFs / 8), else dense.
+// a few of many are wanted (kSparseDofs DOFs or more, count ≤ DOFs / 4), else dense.
 enum class EigenSolver { Auto, Dense, Sparse };
 inline constexpr int kSparseDofs = 400;
 // count: the modes wanted, rigid ones included (0: all). The dense solver returns all of
