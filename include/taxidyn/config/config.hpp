@@ -48,7 +48,11 @@ struct AnalysisParams {
   std::vector<timehist::EventKind> stop_on;  // events that end the run (exit 3), in EventKind order; default none
   // Iterative hybrid: a window is done when no strut force changed by more than
   // iteration_tolerance × the gear's static strut force in the last iteration [-].
-  double iteration_tolerance = 1e-7;
+  // 1e-6: ten times the floor that the time history's own error (dopri5 at 1e-8) puts
+  // under the change between passes on a rough runway with many modes (1.5–3.7e-7 on the
+  // 1202-mode beam over ISO 8608 class C), and below it the answer does not move (the
+  // reference's 8/14 is 5.3e-6 of range from direct-14 from 1e-6 on: the hold's error).
+  double iteration_tolerance = 1e-6;
   int max_iterations = 30;   // iterations per window before the run stops (or warns) [-]
   bool stop_unconverged = true;  // nonconvergence = "stop" (exit 3) or "warn" (go on, counted)
   // Hybrid: run the first correction of the iterative method beside it and report its
