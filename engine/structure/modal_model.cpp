@@ -13,6 +13,7 @@
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/text.hpp"
 #include "taxidyn/common/format.hpp"
+#include "taxidyn/structure/band_eigen.hpp"
 #include "taxidyn/structure/grid_model.hpp"
 
 namespace taxidyn::structure {
@@ -215,6 +216,11 @@ class FlexibleShiftInvert {
 // Any σ < 0 keeps K − σM definite (the rigid modes are projected out, so it need not be
 // near them); the first flexible modes of an aircraft are at ω² ~ 1–1e4 (rad/s)².
 constexpr double kShift = -0.1;
+// The banded path's split between Lanczos and the band solver, relative to λ_max: on the
+// 600-element beam Lanczos's own error grows to 1e-10 at its 25th mode (tolerance
+// relative to the lowest), the band solver's falls below 5e-12 from the 10th
+// (~λ_max·1e-9) on, against the long-double dense solver.
+constexpr double kLanczosBelow = 1e-9;
 
 // The lowest `count` flexible eigenpairs of K φ = λ M φ (M-orthogonal to `rigid`),
 // ascending, by shift-invert Lanczos.
@@ -248,27 +254,90 @@ void lowestFlexible(const Eigen::SparseMatrix<double>& Ks, const Eigen::SparseMa
   }
 }
 
+// K and M in node order as band matrices (kd: nodeOrderBandwidth).
+void bandMatrices(const StickModel& s, const std::vector<int>& order, int kd, SymBand& K, SymBand& M) {
+  const int n = s.dofs();
+  K = SymBand(n, kd);
+  M = SymBand(n, kd);
+  std::vector<int> pos(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) pos[static_cast<size_t>(order[static_cast<size_t>(i)])] = i;
+  auto put = [&](SymBand& B, int r, int c, double v) {
+    const int i = pos[static_cast<size_t>(r)], j = pos[static_cast<size_t>(c)];
+    if (i >= j) B.at(i, j) = v;
+  };
+  for (const auto* pair : {&s.Ksparse(), &s.Msparse()}) {
+    SymBand& B = pair == &s.Ksparse() ? K : M;
+    for (int c = 0; c < pair->outerSize(); ++c) {
+      for (Eigen::SparseMatrix<double>::InnerIterator it(*pair, c); it; ++it) put(B, static_cast<int>(it.row()), c, it.value());
+    }
+  }
+}
+
+// A flexible mode at zero frequency (a mechanism): the large models' check() leaves it to
+// the eigensolvers.
+void refuseMechanism(const StickModel& s, double lambda) {
+  if (!(lambda > 1e-6 * std::abs(kShift)))
+    throw ConfigError("", s.params().key,
+                      "the stiffness is singular beyond the rigid-body modes (a flexible mode at ω² = " +
+                          shortest(lambda) + "); expected a structure held together (a mechanism: an element "
+                          "without gj?)");
+}
+
 }  // namespace
+
+int nodeOrderBandwidth(const StickModel& s, std::vector<int>* order) {
+  std::vector<int> ord, pos(static_cast<size_t>(s.dofs()), -1);
+  for (int k = 0; k < s.nodes(); ++k) {
+    for (Dof d : {Dof::W, Dof::A, Dof::B}) {
+      const int g = s.dof(k, d);
+      if (g < 0) continue;
+      pos[static_cast<size_t>(g)] = static_cast<int>(ord.size());
+      ord.push_back(g);
+    }
+  }
+  int kd = 2;  // a node's own DOFs (lumped masses on arms couple them)
+  for (int e = 0; e < s.elements(); ++e) {
+    const Eigen::Matrix<int, 6, 1> d = s.nodeDofs(e);
+    int lo = s.dofs(), hi = -1;
+    for (int k = 0; k < 6; ++k) {
+      if (d(k) < 0) continue;
+      lo = std::min(lo, pos[static_cast<size_t>(d(k))]);
+      hi = std::max(hi, pos[static_cast<size_t>(d(k))]);
+    }
+    kd = std::max(kd, hi - lo);
+  }
+  if (order) *order = std::move(ord);
+  return std::min(kd, s.dofs() - 1);
+}
 
 ModeShapes solveModes(const StickModel& s, int count, EigenSolver how) {
   const int n = s.dofs();
   const double sym = s.symmetryFactor();
   const bool roll = s.hasB() && !s.params().symmetric;
   const int nr = roll ? 3 : 2;
-  if (how == EigenSolver::Auto)
-    how = n >= kSparseDofs && count > 0 && 4 * count <= n ? EigenSolver::Sparse : EigenSolver::Dense;
+  if (how == EigenSolver::Auto) {
+    how = EigenSolver::Dense;
+    if (n >= kSparseDofs && count > 0 && 4 * count <= n) {
+      how = EigenSolver::Sparse;
+    } else if (n >= kSparseDofs && nodeOrderBandwidth(s) <= kBandMax) {
+      how = EigenSolver::Banded;
+    }
+  }
   const bool sparse = how == EigenSolver::Sparse;
+  const bool banded = how == EigenSolver::Banded;
   // M·v: by the dense matrix on the dense path (its arithmetic as it always was), the
-  // sparse one on the sparse path (a large model has no dense matrices).
+  // sparse one on the others (a large model has no dense matrices).
   auto Mv = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
-    if (sparse) return s.Msparse() * v;
+    if (sparse || banded) return s.Msparse() * v;
     return s.M() * v;
   };
 
   // Rigid modes, constructed: bounce (w = 1), pitch about the cg (w = x − x_cg, a = 1),
   // roll about the cg (w = y − y_cg, b = 1). Pitch is the x field made M-orthogonal to
   // bounce (that is what x_cg does); roll is Gram–Schmidt against both.
-  const int nm = sparse ? std::clamp(count, nr + 1, n - 1) : n;  // modes returned
+  const int nm = sparse   ? std::clamp(count, nr + 1, n - 1)
+                 : banded ? (count > 0 ? std::clamp(count, nr + 1, n) : n)
+                          : n;  // modes returned
   ModeShapes out;
   out.phi.setZero(n, nm);
   out.kind.assign(nm, ModeKind::Flexible);
@@ -305,17 +374,47 @@ ModeShapes solveModes(const StickModel& s, int count, EigenSolver how) {
   if (sparse) {
     lowestFlexible(s.Ksparse(), s.Msparse(), out.phi.leftCols(nr), nm - nr, lam, vec);
     first = 0;
-    // A mechanism (a large model's check() leaves it to this): a flexible mode at zero
-    // frequency, its eigenvalue round-off about 0.
-    if (!(lam(0) > 1e-6 * std::abs(kShift)))
-      throw ConfigError("", s.params().key,
-                        "the stiffness is singular beyond the rigid-body modes (a flexible mode at ω² = " +
-                            shortest(lam(0)) + "); expected a structure held together (a mechanism: an element "
-                            "without gj?)");
+    refuseMechanism(s, lam(0));
+  } else if (banded) {
+    std::vector<int> order;
+    const int kd = nodeOrderBandwidth(s, &order);
+    SymBand K, M;
+    bandMatrices(s, order, kd, K, M);
+    Eigen::MatrixXd rigid(n, nr);
+    for (int i = 0; i < n; ++i) rigid.row(i) = out.phi.block(order[static_cast<size_t>(i)], 0, 1, nr);
+    // The lowest modes, below kLanczosBelow·λ_max, by shift-invert Lanczos (its shift
+    // away from them: accurate relative to each eigenvalue); the others by the band
+    // solver (band_eigen.hpp), whose refinement and long-double Rayleigh quotient leave
+    // an error growing as λ_max/λ below the split.
+    const double low = lowestAbove(K, M, rigid, kShift);
+    refuseMechanism(s, low);
+    const double split = kLanczosBelow * spectrumTop(K, M, low);
+    const int nf = nm - nr;
+    const int below = split > low ? eigenvaluesBelow(K, M, split) - nr : 0;
+    const int nl = std::clamp(below, 0, std::min(nf, n - nr - 1));
+    Eigen::VectorXd lam_l;
+    Eigen::MatrixXd vec_l;
+    if (nl > 0) lowestFlexible(s.Ksparse(), s.Msparse(), out.phi.leftCols(nr), nl, lam_l, vec_l);
+    BandEigenpairs e;
+    try {
+      e = bandEigenpairs(K, M, nr + nl, nf - nl, nl > 0 ? split : 0.5 * low);
+    } catch (const std::runtime_error& x) {
+      throw std::runtime_error(std::string("the banded eigensolver failed: ") + x.what());
+    }
+    lam.resize(nf);
+    vec.resize(n, nf);
+    if (nl > 0) {
+      lam.head(nl) = lam_l;
+      vec.leftCols(nl) = vec_l;
+    }
+    lam.tail(nf - nl) = e.lambda;
+    for (int i = 0; i < n; ++i) vec.block(order[static_cast<size_t>(i)], nl, 1, nf - nl) = e.vectors.row(i);
+    first = 0;
   } else {
     Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(s.K(), s.M());
     lam = es.eigenvalues();
     vec = es.eigenvectors();
+    if (!s.dense() && n > nr) refuseMechanism(s, lam(nr));
   }
   for (int j = nr; j < nm; ++j) {
     const int k = j - nr + first;

@@ -1,5 +1,6 @@
-// The sparse eigensolver (shift-invert Lanczos on the sparse matrices, issue 16) against
-// the dense solver in long double, the oracle, and in double: the lowest modes of the 12- and 120-element beams and
+// The banded eigensolver (bisection and inverse iteration, band_eigen.hpp) on every mode
+// and the sparse eigensolver (shift-invert Lanczos on the sparse matrices, issue 16) on
+// the lowest, against the dense solver in long double, the oracle, and in double: the lowest modes of the 12- and 120-element beams and
 // of stick models (the demo's, the fighter's full model with roll), frequencies to 1e-10
 // relative and shapes to 1e-8 of their largest entry (both under the sign rule).
 #include <gtest/gtest.h>
@@ -78,7 +79,92 @@ void compare(const std::string& config, const std::vector<std::string>& sets, in
   EXPECT_LT(sh, 1e-8) << config << ": against the dense solver";
 }
 
+// The banded solver's every mode against the long-double oracle: frequencies to f_limit
+// relative; shapes to 1e-8 of their largest entry where the eigenvalue is isolated
+// (relative gap ≥ 1e-6), and, for every mode, M-orthonormality to 1e-10 and the residual
+// ‖Kφ − λMφ‖ to 1e-9 of ‖K‖·‖φ‖ (what fixes a cluster's vectors: any basis of its space).
+void bandedAgainstLongDouble(const std::string& config, const std::vector<std::string>& sets, double f_limit) {
+  const structure::StickModel s = model(config, sets);
+  const structure::ModeShapes b = structure::solveModes(s, 0, EigenSolver::Banded);
+  ASSERT_EQ(b.omega.size(), s.dofs());
+  const MatL K = s.K().cast<long double>(), M = s.M().cast<long double>();
+  const Eigen::GeneralizedSelfAdjointEigenSolver<MatL> es(K, M);
+  const int n = s.dofs();
+  const int nr = static_cast<int>(std::count_if(b.kind.begin(), b.kind.end(),
+                                                [](structure::ModeKind k) { return k != structure::ModeKind::Flexible; }));
+  double f = 0, shape = 0, ortho = 0, resid = 0;
+  int isolated = 0;
+  const Eigen::MatrixXd G = s.symmetryFactor() * b.phi.transpose() * s.M() * b.phi;
+  const double knorm = s.K().cwiseAbs().rowwise().sum().maxCoeff();
+  for (int j = nr; j < n; ++j) {
+    const long double l = es.eigenvalues()(j);
+    f = std::max(f, static_cast<double>(std::abs(b.omega(j) / std::sqrt(l) - 1)));
+    for (int i = 0; i < n; ++i) ortho = std::max(ortho, std::abs(G(i, j) - (i == j ? 1.0 : 0.0)));
+    const Eigen::VectorXd r = s.K() * b.phi.col(j) - b.omega(j) * b.omega(j) * (s.M() * b.phi.col(j));
+    resid = std::max(resid, r.cwiseAbs().maxCoeff() / (knorm * b.phi.col(j).cwiseAbs().maxCoeff()));
+    const long double below = j > nr ? es.eigenvalues()(j - 1) : 0, above = j + 1 < n ? es.eigenvalues()(j + 1) : 2 * l;
+    if (std::min(l - below, above - l) < 1e-6L * l) continue;
+    ++isolated;
+    Eigen::Matrix<long double, Eigen::Dynamic, 1> v = es.eigenvectors().col(j);
+    v /= std::sqrt(s.symmetryFactor() * v.dot(M * v));
+    const Eigen::VectorXd p = b.phi.col(j);
+    Eigen::Index at = 0;
+    p.cwiseAbs().maxCoeff(&at);
+    if ((v(at) > 0) != (p(at) > 0)) v = -v;
+    shape = std::max(shape, (p - v.cast<double>()).cwiseAbs().maxCoeff() / p.cwiseAbs().maxCoeff());
+  }
+  std::printf("%s %s: %d DOFs, banded, all modes against long double: frequency %.1e, shape %.1e (%d isolated), "
+              "M-orthonormality %.1e, residual %.1e\n",
+              config.c_str(), sets.empty() ? "" : sets[0].c_str(), n, f, shape, isolated, ortho, resid);
+  EXPECT_LT(f, f_limit) << config;
+  EXPECT_LT(shape, 1e-8) << config;
+  EXPECT_LT(ortho, 1e-10) << config;
+  EXPECT_LT(resid, 1e-9) << config;
+}
+
 }  // namespace
+
+TEST(BandedModes, EveryModeOfTheBeamsIsTheLongDoubleSolversMode) {
+  bandedAgainstLongDouble("configs/reference-beam-am2.toml", {}, 1e-10);
+  bandedAgainstLongDouble("configs/reference-beam-am2.toml", {"structure.elements=120"}, 1e-10);
+}
+
+TEST(BandedModes, EveryModeOfAStickModelIsTheLongDoubleSolversMode) {
+  bandedAgainstLongDouble("configs/stick-demo.toml", {}, 1e-10);
+  bandedAgainstLongDouble("configs/fighter-class-crater.toml", {}, 1e-10);  // full model: roll, twin modes
+}
+
+TEST(BandedModes, TheLargeBeamsModesAreOrthonormalEigenpairs) {
+  // 600 elements, all 1202 modes (Auto: banded; its accuracy against the oracle is the
+  // 120-element beam's above, by the same code: Lanczos below the split, the band
+  // solver above): M-orthonormal to 1e-10, residuals ‖Kφ − λMφ‖ to 1e-9 of ‖K‖·‖φ‖,
+  // frequencies ascending, the lowest ones the sparse solver's to 1e-10.
+  const structure::StickModel s = model("configs/beam600-20ch.toml", {});
+  const structure::ModeShapes b = structure::solveModes(s, 0);
+  ASSERT_EQ(b.omega.size(), s.dofs());
+  const Eigen::SparseMatrix<double>& K = s.Ksparse();
+  const Eigen::SparseMatrix<double>& M = s.Msparse();
+  const Eigen::MatrixXd MP = M * b.phi;
+  const Eigen::MatrixXd G = b.phi.transpose() * MP;
+  const double knorm = Eigen::MatrixXd(K).cwiseAbs().rowwise().sum().maxCoeff();
+  double ortho = 0, resid = 0;
+  for (int j = 2; j < s.dofs(); ++j) {
+    for (int i = 0; i < s.dofs(); ++i) ortho = std::max(ortho, std::abs(G(i, j) - (i == j ? 1.0 : 0.0)));
+    const Eigen::VectorXd r = K * b.phi.col(j) - b.omega(j) * b.omega(j) * MP.col(j);
+    resid = std::max(resid, r.cwiseAbs().maxCoeff() / (knorm * b.phi.col(j).cwiseAbs().maxCoeff()));
+    if (j > 2) {
+      EXPECT_GE(b.omega(j), b.omega(j - 1)) << "mode " << j;
+    }
+  }
+  const structure::ModeShapes sp = structure::solveModes(s, 12, EigenSolver::Sparse);
+  double f = 0;
+  for (int j = 2; j < 12; ++j) f = std::max(f, std::abs(b.omega(j) / sp.omega(j) - 1.0));
+  std::printf("beam600, banded, all modes: M-orthonormality %.1e, residual %.1e; lowest 10 against sparse %.1e\n",
+              ortho, resid, f);
+  EXPECT_LT(ortho, 1e-10);
+  EXPECT_LT(resid, 1e-9);
+  EXPECT_LT(f, 1e-10);
+}
 
 TEST(SparseModes, TheBeamsLowestModesAreTheDenseSolversModes) {
   compare("configs/reference-beam-am2.toml", {}, 14, 1e-10);

@@ -76,13 +76,21 @@ struct ModeShapes {
   Eigen::MatrixXd phi;
 };
 // How the flexible modes are solved for: every one by the dense generalized
-// eigensolver (Eigen), or the lowest by shift-invert Lanczos on the sparse matrices
-// (Spectra: memory and time grow with DOFs × modes, not DOFs³). Auto: sparse when only
-// a few of many are wanted (kSparseDofs DOFs or more, count ≤ DOFs / 4), else dense.
-enum class EigenSolver { Auto, Dense, Sparse };
-inline constexpr int kSparseDofs = 400;
+// eigensolver (Eigen); the lowest by shift-invert Lanczos on the sparse matrices
+// (Spectra: memory and time grow with DOFs × modes, not DOFs³); or the lowest by
+// bisection and inverse iteration on the matrices in node order when those are banded
+// (band_eigen.hpp: O(DOFs·kd²) a mode). Auto, for kSparseDofs DOFs or more: sparse when
+// only a few of many are wanted (count ≤ DOFs / 4), else banded when the node-ordered
+// bandwidth is at most kBandMax, else dense; below kSparseDofs dense.
+enum class EigenSolver { Auto, Dense, Sparse, Banded };
+inline constexpr int kSparseDofs = StickModel::kDenseDofs + 1;
+inline constexpr int kBandMax = 16;
+// The bandwidth of the model's K and M with the DOFs in node order (w, a, b of node 1,
+// then of node 2, …), and that order (position → global DOF).
+int nodeOrderBandwidth(const StickModel& s, std::vector<int>* order = nullptr);
 // count: the modes wanted, rigid ones included (0: all). The dense solver returns all of
-// them whatever count; the sparse one the lowest count (≥ the rigid modes + 1).
+// them whatever count; the sparse one the lowest count (≥ the rigid modes + 1, < DOFs);
+// the banded one the lowest count (all for 0).
 ModeShapes solveModes(const StickModel& s, int count = 0, EigenSolver how = EigenSolver::Auto);
 
 // The modal model of a stick model for the rows and channels a run requests.

@@ -100,10 +100,12 @@ class StickModel {
   Eigen::Matrix3d lumpedMatrix(int i) const;
   Eigen::Matrix<int, 3, 1> dofs3(int node) const;  // [w, a, b] of a node (−1 where absent)
 
-  // Stiffness and mass matrices. Models up to kDenseDofs DOFs assemble them dense (and
-  // everything that uses them keeps its arithmetic); larger ones sparse, the dense
-  // forms made on first use (a dense eigensolution of every mode needs them).
-  static constexpr int kDenseDofs = 1500;
+  // Stiffness and mass matrices. Models up to kDenseDofs DOFs (those whose modes are
+  // solved densely unless asked otherwise: modal_model.hpp's kSparseDofs) assemble
+  // them dense and check them by dense factorizations; larger ones sparse, the dense
+  // forms made on first use (a dense eigensolution of every mode needs them), and a
+  // mechanism is found by their eigensolution.
+  static constexpr int kDenseDofs = 399;
   const Eigen::MatrixXd& K() const;
   const Eigen::MatrixXd& M() const;
   const Eigen::SparseMatrix<double>& Ksparse() const { return Ks_; }
