@@ -103,6 +103,8 @@ taxidyn_stage(statics taxidyn_structure taxidyn_gear)
 taxidyn_stage(timehist taxidyn_statics taxidyn_structure taxidyn_gear taxidyn_runway)
 taxidyn_stage(stream taxidyn_common)
 taxidyn_stage(synth taxidyn_stream taxidyn_fftw3)
+# The higher modes' recurrence kernel is built for AVX2 and the baseline (same bits).
+set_source_files_properties(engine/synth/higher_modes.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 # Readers of the FE solvers' files (CalculiX, Nastran) and of the neutral modal format.
 taxidyn_stage(import taxidyn_structure taxidyn_toml nlohmann_json::nlohmann_json)
 taxidyn_stage(config taxidyn_structure taxidyn_gear taxidyn_runway taxidyn_loads taxidyn_import taxidyn_toml)

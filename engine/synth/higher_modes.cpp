@@ -3,11 +3,13 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "taxidyn/common/hermite.hpp"
+
 namespace taxidyn::synth {
 
 HigherModes::HigherModes(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta,
                          const Eigen::VectorXd& gen_mass, const Eigen::MatrixXd& participation,
-                         const Eigen::MatrixXd& rows, double dt, int window)
+                         const Eigen::MatrixXd& rows, double dt, int window, BetweenSamples between)
     : m_(static_cast<int>(omega.size())),
       ng_(static_cast<int>(rows.rows())),
       dt_(dt),
@@ -18,10 +20,20 @@ HigherModes::HigherModes(const Eigen::VectorXd& omega, const Eigen::VectorXd& ze
     throw std::invalid_argument("HigherModes: participation and rows must have one row/column per mode");
   if (window < 1) throw std::invalid_argument("HigherModes: window must be at least 1 sample");
   for (int j = 0; j < m_; ++j) rec_.push_back(discretize(omega(j), zeta(j), gen_mass(j), dt));
+  for (std::vector<double>& c : coef_) c.resize(m_);
+  for (int j = 0; j < m_; ++j) {
+    const ModeRecurrence& r = rec_[j];
+    const double v[8] = {r.a(0, 0), r.a(0, 1), r.a(1, 0), r.a(1, 1), r.b0(0), r.b1(0), r.b0(1), r.b1(1)};
+    for (int i = 0; i < 8; ++i) coef_[i][j] = v[i];
+  }
   u_.setZero(window + 2, participation.cols());
   for (Eigen::MatrixXd* x : {&start_x_, &cur_x_, &snap_x_}) x->setZero(2, m_);
   f0_.setZero(m_);
   f1_.setZero(m_);
+  between_ = between;
+  next_x_.setZero(2, m_);
+  step_x_.setZero(2, m_);
+  for (Eigen::VectorXd* v : {&wa_, &wda_, &wb_, &wdb_}) v->setZero(ng_);
 }
 
 HigherModesState HigherModes::initialState() const {
@@ -50,6 +62,8 @@ void HigherModes::setWindow(const HigherModesState& st, const stream::Chunk& u) 
   snap_x_ = st.x;
   cur_k_ = snap_k_ = n0_ - 1;
   has_begun_ = false;
+  herm_valid_ = false;
+  wa_k_ = n0_ - 2;  // no sample's
 }
 
 void HigherModes::commit(HigherModesState& st) {
@@ -91,19 +105,76 @@ void HigherModes::moveTo(long k) {
       cur_k_ = snap_k_;
     }
   }
+  if (between_ == BetweenSamples::Hermite && herm_valid_ && cur_k_ == herm_k_ && cur_k_ < k) {
+    // The state at the next sample was computed aside for the interpolant.
+    cur_x_.swap(next_x_);
+    ++cur_k_;
+    herm_valid_ = false;
+    wa_.swap(wb_);
+    wda_.swap(wdb_);
+    wa_k_ = cur_k_;
+  }
   if (cur_k_ < k) modalForce(cur_k_, f0_);
   while (cur_k_ < k) {
     modalForce(cur_k_ + 1, f1_);
-    for (int j = 0; j < m_; ++j) {
-      const ModeRecurrence& r = rec_[j];
-      const double q = cur_x_(0, j), v = cur_x_(1, j);
-      cur_x_(0, j) = r.a(0, 0) * q + r.a(0, 1) * v + r.b0(0) * f0_(j) + r.b1(0) * f1_(j);
-      cur_x_(1, j) = r.a(1, 0) * q + r.a(1, 1) * v + r.b0(1) * f0_(j) + r.b1(1) * f1_(j);
-    }
+    step(cur_x_, step_x_);
+    cur_x_.swap(step_x_);
     f0_.swap(f1_);
     ++cur_k_;
   }
 }
+
+void HigherModes::project(const Eigen::MatrixXd& x, Eigen::VectorXd& w, Eigen::VectorXd& wd) const {
+  const double* xs = x.data();
+  const double* r = rows_.data();  // gears × modes, column-major: mode j's rows at [j·ng]
+  for (int g = 0; g < ng_; ++g) {
+    // Four partial sums each (a thousand modes' sum is otherwise one chain of additions).
+    double sq[4] = {0, 0, 0, 0}, sv[4] = {0, 0, 0, 0};
+    int j = 0;
+    for (; j + 4 <= m_; j += 4) {
+      for (int u = 0; u < 4; ++u) {
+        const double c = r[static_cast<size_t>(j + u) * ng_ + g];
+        sq[u] += c * xs[2 * (j + u)];
+        sv[u] += c * xs[2 * (j + u) + 1];
+      }
+    }
+    for (; j < m_; ++j) {
+      const double c = r[static_cast<size_t>(j) * ng_ + g];
+      sq[0] += c * xs[2 * j];
+      sv[0] += c * xs[2 * j + 1];
+    }
+    w(g) = (sq[0] + sq[1]) + (sq[2] + sq[3]);
+    wd(g) = (sv[0] + sv[1]) + (sv[2] + sv[3]);
+  }
+}
+
+namespace {
+
+// One recurrence step of m modes (x, out: 2 × m column-major, q_j at [2j], q̇_j at
+// [2j + 1]; c: the eight coefficient arrays). Built for AVX2 and the baseline, without
+// FMA contraction (the file's flags): the same bits on either.
+#if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void stepKernel(int m, const double* const* c, const double* __restrict f0, const double* __restrict f1,
+                const double* __restrict xs, double* __restrict o) {
+  const double *a00 = c[0], *a01 = c[1], *a10 = c[2], *a11 = c[3];
+  const double *b00 = c[4], *b10 = c[5], *b01 = c[6], *b11 = c[7];
+  for (int j = 0; j < m; ++j) {
+    const double q = xs[2 * j], v = xs[2 * j + 1];
+    o[2 * j] = a00[j] * q + a01[j] * v + b00[j] * f0[j] + b10[j] * f1[j];
+    o[2 * j + 1] = a10[j] * q + a11[j] * v + b01[j] * f0[j] + b11[j] * f1[j];
+  }
+}
+
+}  // namespace
+
+void HigherModes::step(const Eigen::MatrixXd& x, Eigen::MatrixXd& out) const {
+  const double* c[8];
+  for (int i = 0; i < 8; ++i) c[i] = coef_[i].data();
+  stepKernel(m_, c, f0_.data(), f1_.data(), x.data(), out.data());
+}
+
 
 void HigherModes::from(double t) {
   double tau;
@@ -122,6 +193,27 @@ void HigherModes::at(double t, double* w, double* wd) {
   long k = interval(t, tau);
   if (k < n0_ - 1) k = n0_ - 1, tau = t - static_cast<double>(k) * dt_;
   moveTo(k);
+  if (between_ == BetweenSamples::Hermite) {
+    if (!herm_valid_ || herm_k_ != k) {
+      // The exact states at samples k (the cursor) and k + 1 (one step on, aside), at
+      // the attachments.
+      if (wa_k_ != k) project(cur_x_, wa_, wda_);
+      wa_k_ = k;
+      modalForce(k, f0_);
+      modalForce(k + 1, f1_);
+      step(cur_x_, next_x_);
+      project(next_x_, wb_, wdb_);
+      herm_k_ = k;
+      herm_valid_ = true;
+      has_begun_ = false;  // f0_, f1_ no longer the interval response's
+    }
+    for (int g = 0; g < ng_; ++g) {
+      const HermiteValue v = hermite(tau, 0.0, dt_, wa_(g), wb_(g), wda_(g), wdb_(g));
+      w[g] = v.value;
+      wd[g] = v.slope;
+    }
+    return;
+  }
   if (std::abs(tau) <= 1e-9 * dt_) {
     // On a sample: the state there.
     for (int g = 0; g < ng_; ++g) {

@@ -162,3 +162,55 @@ TEST(HigherModes, TwoWindowsCarryTheStateOfOne) {
   hm.at(50.5 * kDt, w2, v2);
   for (int g = 0; g < 2; ++g) EXPECT_NEAR(w1[g], w2[g], 1e-14 * std::abs(w1[g]));
 }
+
+TEST(HigherModes, TheHermiteInterpolantIsTheExactResponseOnTheSamplesAndNearItBetween) {
+  // BetweenSamples::Hermite (the plain hybrid's decoupling estimate): on the samples the
+  // exact states (to round-off of the sum); between them the cubic through the exact w,
+  // ẇ at both ends, whose error is O(dt⁴·w'''') of the response: here 1e-3 of the
+  // largest displacement and 1e-2 of the largest rate at most (the ω·dt = 6 mode swings
+  // within an interval, but its share is 1/(ω·dt)² of its force's), measured below.
+  const Modes3 s;
+  synth::HigherModes exact(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 64);
+  synth::HigherModes herm(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 64, synth::BetweenSamples::Hermite);
+  const stream::Chunk u = inputs(0, 40);
+  exact.setWindow(exact.initialState(), u);
+  herm.setWindow(herm.initialState(), u);
+  double on = 0, between = 0, between_v = 0, scale = 0, scale_v = 0;
+  for (int i = 0; i < 39 * 8; ++i) {
+    const double t = i * kDt / 8;
+    exact.from(t);
+    herm.from(t);
+    double w[2], wd[2], h[2], hd[2];
+    exact.at(t, w, wd);
+    herm.at(t, h, hd);
+    for (int g = 0; g < 2; ++g) {
+      scale = std::max(scale, std::abs(w[g]));
+      scale_v = std::max(scale_v, std::abs(wd[g]));
+      if (i % 8 == 0) {
+        on = std::max({on, std::abs(h[g] - w[g]), std::abs(hd[g] - wd[g])});
+      } else {
+        between = std::max(between, std::abs(h[g] - w[g]));
+        between_v = std::max(between_v, std::abs(hd[g] - wd[g]));
+      }
+    }
+  }
+  std::printf("Hermite against exact: on the samples %.1e, between %.2e (displacement) and %.2e (rate) of "
+              "their largest\n", on / std::min(scale, scale_v), between / scale, between_v / scale_v);
+  EXPECT_LT(on, 1e-13 * std::min(scale, scale_v));
+  EXPECT_LT(between, 1e-3 * scale);
+  EXPECT_LT(between_v, 1e-2 * scale_v);
+  // Requests in any order after from(): the same bits (the cached ends do not leak).
+  synth::HigherModes a = herm, b = herm;
+  a.setWindow(a.initialState(), u);
+  b.setWindow(b.initialState(), u);
+  a.from(10 * kDt);
+  b.from(10 * kDt);
+  for (double t : {12.3 * kDt, 10.5 * kDt, 20.0 * kDt, 11.1 * kDt, 25.7 * kDt}) {
+    double w[2], wd[2], x[2], xd[2];
+    a.at(t, w, wd);
+    b.at(29.9 * kDt, x, xd);
+    b.at(t, x, xd);
+    EXPECT_EQ(w[0], x[0]);
+    EXPECT_EQ(wd[1], xd[1]);
+  }
+}

@@ -22,6 +22,12 @@ struct HigherModesState {
   Eigen::VectorXd u;  // the inputs at sample n0 − 1 (increments) [force]
 };
 
+// Between samples: the exact response (IntervalResponse: an exp and a sincos per fast
+// mode at every evaluation), or the cubic Hermite interpolant of the exact states at the
+// interval's two samples (what an estimate needs: its error is O(dt⁴) of a smooth
+// response, and a fine model's thousand modes then cost two recurrence steps a sample).
+enum class BetweenSamples { Exact, Hermite };
+
 class HigherModes : public timehist::AttachmentInput {
  public:
   // Per mode omega, zeta (< 1), gen_mass; participation: modes × inputs (modal force per
@@ -29,7 +35,8 @@ class HigherModes : public timehist::AttachmentInput {
   // window: the most samples a window holds. Throws std::invalid_argument on sizes
   // that do not match (IntervalResponse's rules for the modes).
   HigherModes(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta, const Eigen::VectorXd& gen_mass,
-              const Eigen::MatrixXd& participation, const Eigen::MatrixXd& rows, double dt, int window);
+              const Eigen::MatrixXd& participation, const Eigen::MatrixXd& rows, double dt, int window,
+              BetweenSamples between = BetweenSamples::Exact);
 
   int modes() const { return m_; }
   int inputs() const { return static_cast<int>(part_.cols()); }
@@ -49,11 +56,18 @@ class HigherModes : public timehist::AttachmentInput {
   long interval(double t, double& tau) const;  // the sample interval containing t, τ in it
   void moveTo(long k);                         // the cursor to sample k (≥ the snapshot's)
   void modalForce(long k, Eigen::VectorXd& f) const;  // at sample k, from the window's inputs
+  // One recurrence step from the state x at sample k with the forces f0, f1 at k, k + 1.
+  void step(const Eigen::MatrixXd& x, Eigen::MatrixXd& out) const;
+  // w, ẇ at the attachments of the state x (2 × modes).
+  void project(const Eigen::MatrixXd& x, Eigen::VectorXd& w, Eigen::VectorXd& wd) const;
 
   int m_, ng_;
   double dt_;
   Eigen::MatrixXd part_, rows_;  // modes × inputs, gears × modes
   std::vector<ModeRecurrence> rec_;
+  // rec_'s coefficients by kind, mode by mode (a vectorizable step): a00 a01 a10 a11,
+  // b0(0) b1(0) b0(1) b1(1).
+  std::vector<double> coef_[8];
   IntervalResponse ir_;
   stream::RowMatrix u_;       // (window + 2) × inputs: row r is sample n0 − 1 + r
   long n0_ = 0;
@@ -62,6 +76,14 @@ class HigherModes : public timehist::AttachmentInput {
   long cur_k_ = 0, snap_k_ = 0, begun_ = 0;
   bool has_begun_ = false;
   Eigen::VectorXd f0_, f1_;  // modal forces, scratch
+  // Hermite: the interval whose end values are held (w, ẇ at its two samples, per gear).
+  BetweenSamples between_;
+  long herm_k_ = 0;
+  bool herm_valid_ = false;
+  Eigen::MatrixXd next_x_;                 // 2 × modes, the state at herm_k_ + 1
+  Eigen::MatrixXd step_x_;                 // 2 × modes, scratch of moveTo()
+  Eigen::VectorXd wa_, wda_, wb_, wdb_;    // per gear, at herm_k_ and herm_k_ + 1
+  long wa_k_ = -2;                         // the sample wa_, wda_ are of
 };
 
 }  // namespace taxidyn::synth
