@@ -24,6 +24,18 @@ namespace {
 
 using MatL = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
 
+// The error of shape p against the oracle's mode j (at unit generalized mass, sign by
+// p's entry of largest magnitude), relative to that entry.
+double shapeError(const structure::StickModel& s, const MatL& M, const Eigen::GeneralizedSelfAdjointEigenSolver<MatL>& es,
+                  int j, const Eigen::VectorXd& p) {
+  Eigen::Matrix<long double, Eigen::Dynamic, 1> v = es.eigenvectors().col(j);
+  v /= std::sqrt(s.symmetryFactor() * v.dot(M * v));
+  Eigen::Index at = 0;
+  p.cwiseAbs().maxCoeff(&at);
+  if ((v(at) > 0) != (p(at) > 0)) v = -v;
+  return (p - v.cast<double>()).cwiseAbs().maxCoeff() / p.cwiseAbs().maxCoeff();
+}
+
 // Largest relative frequency error and shape error (of the shape's largest entry) of the
 // lowest `count` modes of `sh` against the generalized eigenproblem solved densely in
 // long double (64-bit mantissa: its own error on these models is far below double's).
@@ -39,13 +51,7 @@ void againstLongDouble(const structure::StickModel& s, const structure::ModeShap
   for (int j = nr; j < count; ++j) {
     const long double w = std::sqrt(es.eigenvalues()(j));
     f = std::max(f, static_cast<double>(std::abs(sh.omega(j) / w - 1)));
-    Eigen::Matrix<long double, Eigen::Dynamic, 1> v = es.eigenvectors().col(j);
-    v /= std::sqrt(s.symmetryFactor() * v.dot(M * v));
-    const Eigen::VectorXd p = sh.phi.col(j);
-    Eigen::Index at = 0;
-    p.cwiseAbs().maxCoeff(&at);
-    if ((v(at) > 0) != (p(at) > 0)) v = -v;
-    shape = std::max(shape, (p - v.cast<double>()).cwiseAbs().maxCoeff() / p.cwiseAbs().maxCoeff());
+    shape = std::max(shape, shapeError(s, M, es, j, sh.phi.col(j)));
   }
 }
 
@@ -105,13 +111,7 @@ void bandedAgainstLongDouble(const std::string& config, const std::vector<std::s
     const long double below = j > nr ? es.eigenvalues()(j - 1) : 0, above = j + 1 < n ? es.eigenvalues()(j + 1) : 2 * l;
     if (std::min(l - below, above - l) < 1e-6L * l) continue;
     ++isolated;
-    Eigen::Matrix<long double, Eigen::Dynamic, 1> v = es.eigenvectors().col(j);
-    v /= std::sqrt(s.symmetryFactor() * v.dot(M * v));
-    const Eigen::VectorXd p = b.phi.col(j);
-    Eigen::Index at = 0;
-    p.cwiseAbs().maxCoeff(&at);
-    if ((v(at) > 0) != (p(at) > 0)) v = -v;
-    shape = std::max(shape, (p - v.cast<double>()).cwiseAbs().maxCoeff() / p.cwiseAbs().maxCoeff());
+    shape = std::max(shape, shapeError(s, M, es, j, b.phi.col(j)));
   }
   std::printf("%s %s: %d DOFs, banded, all modes against long double: frequency %.1e, shape %.1e (%d isolated), "
               "M-orthonormality %.1e, residual %.1e\n",
