@@ -395,63 +395,63 @@ BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int 
     double lambda = 0;
     bool done = false;
     for (int pass = 0; pass < 2 && !done; ++pass) {
-    const bool ldl = pass == 0;
-    a = a0, b = b0;
-    x = start(n, j);
-    orthogonalize(M, out.vectors, near, col - near, x, work);
-    x /= std::sqrt(mdot(M, x, x, work));
-    double sigma = guess > a && guess < b ? guess : split(a, b), last_step = std::numeric_limits<double>::infinity();
-    lambda = sigma;
-    for (int it = 0; it < 60 && !done; ++it) {
-      if (ldl) {
-        counts.set(sigma, f.negatives(sigma));  // the count comes with it
-      } else {
-        f.factor(sigma);
-      }
-      M.multiply(x.data(), mx.data());
-      y = mx;
-      if (ldl) {
-        f.solveLdl(y.data());
-      } else {
-        f.solve(y.data());
-      }
-      const double nu = mx.dot(y);  // xᵀM(K − σM)⁻¹Mx, x M-normalized
-      const double step = 1.0 / nu;
-      lambda = sigma + step;
-      orthogonalize(M, out.vectors, near, col - near, y, work);
-      y /= std::sqrt(mdot(M, y, y, work));
-      if (nu < 0) y = -y;  // keep the direction (for the change test)
-      const double change = (y - x).cwiseAbs().maxCoeff() / y.cwiseAbs().maxCoeff();
-      x = y;
-      // Converged: the vector no longer moves and the correction is at its round-off
-      // floor (it stops shrinking; RQI otherwise shrinks it cubically). The eigenvalue
-      // is then taken from the vector (below).
-      if (change <= 1e-9 &&
-          (std::abs(step) >= 0.25 * std::abs(last_step) || std::abs(step) <= 1e-13 * std::abs(lambda)))
-        done = true;
-      last_step = step;
-      if (lambda > a && lambda < b) {
-        sigma = lambda;
-      } else {
-        // Left the bracket (it was heading for a neighbour): halve it and restart there.
-        done = false;
-        const double m = split(a, b);
-        if (counts.at(m) <= j) {
-          a = m;
+      const bool ldl = pass == 0;
+      a = a0, b = b0;
+      x = start(n, j);
+      orthogonalize(M, out.vectors, near, col - near, x, work);
+      x /= std::sqrt(mdot(M, x, x, work));
+      double sigma = guess > a && guess < b ? guess : split(a, b), last_step = std::numeric_limits<double>::infinity();
+      lambda = sigma;
+      for (int it = 0; it < 60 && !done; ++it) {
+        if (ldl) {
+          counts.set(sigma, f.negatives(sigma));  // the count comes with it
         } else {
-          b = m;
+          f.factor(sigma);
         }
-        sigma = split(a, b);
-        last_step = std::numeric_limits<double>::infinity();
-        if (b - a <= kCluster * std::abs(b)) {
-          // A neighbour within the cluster width, which the iteration cannot tell from
-          // this one: the eigenvalue is the bracket's to kCluster, the vector in their
-          // span (and M-orthogonal to the neighbour's, which is solved after it).
-          lambda = sigma;
+        M.multiply(x.data(), mx.data());
+        y = mx;
+        if (ldl) {
+          f.solveLdl(y.data());
+        } else {
+          f.solve(y.data());
+        }
+        const double nu = mx.dot(y);  // xᵀM(K − σM)⁻¹Mx, x M-normalized
+        const double step = 1.0 / nu;
+        lambda = sigma + step;
+        orthogonalize(M, out.vectors, near, col - near, y, work);
+        y /= std::sqrt(mdot(M, y, y, work));
+        if (nu < 0) y = -y;  // keep the direction (for the change test)
+        const double change = (y - x).cwiseAbs().maxCoeff() / y.cwiseAbs().maxCoeff();
+        x = y;
+        // Converged: the vector no longer moves and the correction is at its round-off
+        // floor (it stops shrinking; RQI otherwise shrinks it cubically). The eigenvalue
+        // is then taken from the vector (below).
+        if (change <= 1e-9 &&
+            (std::abs(step) >= 0.25 * std::abs(last_step) || std::abs(step) <= 1e-13 * std::abs(lambda)))
           done = true;
+        last_step = step;
+        if (lambda > a && lambda < b) {
+          sigma = lambda;
+        } else {
+          // Left the bracket (it was heading for a neighbour): halve it and restart there.
+          done = false;
+          const double m = split(a, b);
+          if (counts.at(m) <= j) {
+            a = m;
+          } else {
+            b = m;
+          }
+          sigma = split(a, b);
+          last_step = std::numeric_limits<double>::infinity();
+          if (b - a <= kCluster * std::abs(b)) {
+            // A neighbour within the cluster width, which the iteration cannot tell from
+            // this one: the eigenvalue is the bracket's to kCluster, the vector in their
+            // span (and M-orthogonal to the neighbour's, which is solved after it).
+            lambda = sigma;
+            done = true;
+          }
         }
       }
-    }
     }
     if (!done)
       throw std::runtime_error("bandEigenpairs: the inverse iteration for eigenvalue " + std::to_string(j) +
