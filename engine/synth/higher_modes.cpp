@@ -31,9 +31,13 @@ HigherModes::HigherModes(const Eigen::VectorXd& omega, const Eigen::VectorXd& ze
   f0_.setZero(m_);
   f1_.setZero(m_);
   between_ = between;
-  next_x_.setZero(2, m_);
   step_x_.setZero(2, m_);
-  for (Eigen::VectorXd* v : {&wa_, &wda_, &wb_, &wdb_}) v->setZero(ng_);
+  if (between_ == BetweenSamples::Hermite) {
+    samples_.setZero(window + 3, 2 * ng_);
+    last_x_.setZero(2, m_);
+    w_.setZero(ng_);
+    wd_.setZero(ng_);
+  }
 }
 
 HigherModesState HigherModes::initialState() const {
@@ -62,15 +66,37 @@ void HigherModes::setWindow(const HigherModesState& st, const stream::Chunk& u) 
   snap_x_ = st.x;
   cur_k_ = snap_k_ = n0_ - 1;
   has_begun_ = false;
-  herm_valid_ = false;
-  wa_k_ = n0_ - 2;  // no sample's
+  if (between_ == BetweenSamples::Hermite) sweep();
+}
+
+void HigherModes::sweep() {
+  // From sample n0 − 1 to n0 + rows + 1, as moveTo() steps (the same states): the time
+  // history ends on sample n0 + rows, the next window's first, and may evaluate there.
+  modalForce(cur_k_, f0_);
+  for (int r = 0;; ++r) {
+    project(cur_x_, w_, wd_);
+    for (int g = 0; g < ng_; ++g) {
+      samples_(r, g) = w_(g);
+      samples_(r, ng_ + g) = wd_(g);
+    }
+    if (r == rows_in_) last_x_ = cur_x_;  // sample n0 + rows − 1
+    if (r == rows_in_ + 2) break;
+    modalForce(cur_k_ + 1, f1_);
+    step(cur_x_, step_x_);
+    cur_x_.swap(step_x_);
+    f0_.swap(f1_);
+    ++cur_k_;
+  }
 }
 
 void HigherModes::commit(HigherModesState& st) {
-  const long last = n0_ + rows_in_ - 1;
-  moveTo(last);
   st.step = n0_ + rows_in_;
-  st.x = cur_x_;
+  if (between_ == BetweenSamples::Hermite) {
+    st.x = last_x_;
+  } else {
+    moveTo(n0_ + rows_in_ - 1);
+    st.x = cur_x_;
+  }
   st.u = u_.row(rows_in_).transpose();
 }
 
@@ -104,15 +130,6 @@ void HigherModes::moveTo(long k) {
       cur_x_ = snap_x_;
       cur_k_ = snap_k_;
     }
-  }
-  if (between_ == BetweenSamples::Hermite && herm_valid_ && cur_k_ == herm_k_ && cur_k_ < k) {
-    // The state at the next sample was computed aside for the interpolant.
-    cur_x_.swap(next_x_);
-    ++cur_k_;
-    herm_valid_ = false;
-    wa_.swap(wb_);
-    wda_.swap(wdb_);
-    wa_k_ = cur_k_;
   }
   if (cur_k_ < k) modalForce(cur_k_, f0_);
   while (cur_k_ < k) {
@@ -177,6 +194,7 @@ void HigherModes::step(const Eigen::MatrixXd& x, Eigen::MatrixXd& out) const {
 
 
 void HigherModes::from(double t) {
+  if (between_ == BetweenSamples::Hermite) return;  // the window's samples are known
   double tau;
   const long k = std::max(interval(t, tau), n0_ - 1);
   moveTo(k);
@@ -192,28 +210,20 @@ void HigherModes::at(double t, double* w, double* wd) {
   double tau;
   long k = interval(t, tau);
   if (k < n0_ - 1) k = n0_ - 1, tau = t - static_cast<double>(k) * dt_;
-  moveTo(k);
   if (between_ == BetweenSamples::Hermite) {
-    if (!herm_valid_ || herm_k_ != k) {
-      // The exact states at samples k (the cursor) and k + 1 (one step on, aside), at
-      // the attachments.
-      if (wa_k_ != k) project(cur_x_, wa_, wda_);
-      wa_k_ = k;
-      modalForce(k, f0_);
-      modalForce(k + 1, f1_);
-      step(cur_x_, next_x_);
-      project(next_x_, wb_, wdb_);
-      herm_k_ = k;
-      herm_valid_ = true;
-      has_begun_ = false;  // f0_, f1_ no longer the interval response's
-    }
+    // Past the interval after the window's (not asked for by the time history, which
+    // ends on the next window's first sample): that interval's cubic, extended.
+    if (k > n0_ + rows_in_) k = n0_ + rows_in_, tau = t - static_cast<double>(k) * dt_;
+    const long r = k - (n0_ - 1);
     for (int g = 0; g < ng_; ++g) {
-      const HermiteValue v = hermite(tau, 0.0, dt_, wa_(g), wb_(g), wda_(g), wdb_(g));
+      const HermiteValue v = hermite(tau, 0.0, dt_, samples_(r, g), samples_(r + 1, g), samples_(r, ng_ + g),
+                                     samples_(r + 1, ng_ + g));
       w[g] = v.value;
       wd[g] = v.slope;
     }
     return;
   }
+  moveTo(k);
   if (std::abs(tau) <= 1e-9 * dt_) {
     // On a sample: the state there.
     for (int g = 0; g < ng_; ++g) {

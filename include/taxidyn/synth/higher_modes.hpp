@@ -25,7 +25,9 @@ struct HigherModesState {
 // Between samples: the exact response (IntervalResponse: an exp and a sincos per fast
 // mode at every evaluation), or the cubic Hermite interpolant of the exact states at the
 // interval's two samples (what an estimate needs: its error is O(dt⁴) of a smooth
-// response, and a fine model's thousand modes then cost two recurrence steps a sample).
+// response; the window's inputs are known when it is set, so the attachments' motion at
+// every sample of it is computed then, one recurrence step a sample, and an evaluation
+// costs a cubic per gear).
 enum class BetweenSamples { Exact, Hermite };
 
 class HigherModes : public timehist::AttachmentInput {
@@ -76,14 +78,15 @@ class HigherModes : public timehist::AttachmentInput {
   long cur_k_ = 0, snap_k_ = 0, begun_ = 0;
   bool has_begun_ = false;
   Eigen::VectorXd f0_, f1_;  // modal forces, scratch
-  // Hermite: the interval whose end values are held (w, ẇ at its two samples, per gear).
   BetweenSamples between_;
-  long herm_k_ = 0;
-  bool herm_valid_ = false;
-  Eigen::MatrixXd next_x_;                 // 2 × modes, the state at herm_k_ + 1
-  Eigen::MatrixXd step_x_;                 // 2 × modes, scratch of moveTo()
-  Eigen::VectorXd wa_, wda_, wb_, wdb_;    // per gear, at herm_k_ and herm_k_ + 1
-  long wa_k_ = -2;                         // the sample wa_, wda_ are of
+  Eigen::MatrixXd step_x_;  // 2 × modes, scratch of moveTo()
+  // Hermite: w, ẇ at the attachments at samples n0 − 1 … n0 + rows + 1 (row r: sample
+  // n0 − 1 + r; w of gear g in column g, ẇ in ng + g), and the state at the window's last
+  // sample (what commit() carries on).
+  stream::RowMatrix samples_;
+  Eigen::MatrixXd last_x_;
+  Eigen::VectorXd w_, wd_;  // per gear, scratch
+  void sweep();             // samples_ and last_x_ from the window's start
 };
 
 }  // namespace taxidyn::synth
