@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <map>
 #include <stdexcept>
@@ -74,12 +75,11 @@ class Shifted {
       const int last = std::min(n_ - 1, k + kd_);
       for (int i = k + 1; i <= last; ++i) x[i] -= ck[i - k] * xk;
     }
-    for (int k = n_ - 1; k >= 0; --k) {
-      const double* ck = &l_[static_cast<size_t>(k) * w];
-      const int last = std::min(n_ - 1, k + kd_);
-      double sum = 0;
-      for (int i = k + 1; i <= last; ++i) sum += ck[i - k] * x[i];
-      x[k] = (x[k] - sum) * dinv_[k];
+    // Lᵀ by columns of L from the last (each x[i], once final, updates the kd entries
+    // above it): the chain from one entry to the next is one product, not kd.
+    for (int i = n_ - 1; i >= 0; --i) {
+      const double xi = x[i] *= dinv_[i];
+      for (int k = std::max(0, i - kd_); k < i; ++k) x[k] -= l_[static_cast<size_t>(k) * w + (i - k)] * xi;
     }
   }
 
@@ -232,10 +232,18 @@ void residual(const SymBand& K, const SymBand& M, const Eigen::VectorXd& x, long
   }
 }
 
-// A deterministic start vector with content in every mode (the i-th of several).
+// A deterministic start vector with content in every mode (the i-th of several): the
+// entries pseudo-random in [−1, 1) (splitmix64 of i and the row), so that no wavenumber
+// is preferred and an eigenvalue's vector is reached in the fewest solves.
 Eigen::VectorXd start(int n, int i) {
   Eigen::VectorXd x(n);
-  for (int r = 0; r < n; ++r) x(r) = std::sin(0.7548776662 * (r + 1) + 1.3247179572 * (i + 1)) + 0.25;
+  for (int r = 0; r < n; ++r) {
+    uint64_t z = (static_cast<uint64_t>(i) << 32) + static_cast<uint64_t>(r) + 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    z ^= z >> 31;
+    x(r) = static_cast<double>(z >> 11) * 0x1.0p-52 - 1.0;
+  }
   return x;
 }
 
@@ -320,6 +328,12 @@ BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int 
       const double last = out.lambda(c - 1), r = last / out.lambda(c - 2);
       if (r > 1 && std::isfinite(r)) {
         guess = last * r;
+        // From three: the ratios' trend too (log λ extrapolated quadratically), if the
+        // spectrum's ratios shrink smoothly there.
+        if (c >= 3) {
+          const double r0 = out.lambda(c - 2) / out.lambda(c - 3);
+          if (r0 > 1 && r < r0 && std::isfinite(r0)) guess = last * r * (r / r0);
+        }
         for (double t : {last * std::sqrt(r), guess * std::sqrt(r)}) {
           if (!(t > a && t < b) || cb - ca <= 1) continue;
           const int ct = counts.at(t);
@@ -399,7 +413,9 @@ BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int 
       a = a0, b = b0;
       x = start(n, j);
       orthogonalize(M, out.vectors, near, col - near, x, work);
-      x /= std::sqrt(mdot(M, x, x, work));
+      const double xmx = mdot(M, x, x, work);  // work = Mx
+      x /= std::sqrt(xmx);
+      mx = work / std::sqrt(xmx);
       double sigma = guess > a && guess < b ? guess : split(a, b), last_step = std::numeric_limits<double>::infinity();
       lambda = sigma;
       for (int it = 0; it < 60 && !done; ++it) {
@@ -408,26 +424,37 @@ BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int 
         } else {
           f.factor(sigma);
         }
-        M.multiply(x.data(), mx.data());
-        y = mx;
+        y = mx;  // M·x (kept from the last product with the iterate)
         if (ldl) {
           f.solveLdl(y.data());
         } else {
           f.solve(y.data());
         }
         const double nu = mx.dot(y);  // xᵀM(K − σM)⁻¹Mx, x M-normalized
-        const double step = 1.0 / nu;
+        // The next shift: y's Rayleigh quotient, σ + yᵀ(K − σM)y / yᵀMy = σ + ν / yᵀMy
+        // (its error the square of y's; σ + 1/ν, x's, is far off while x is).
+        const double ymy = mdot(M, y, y, work);
+        const double step = nu / ymy;
         lambda = sigma + step;
-        orthogonalize(M, out.vectors, near, col - near, y, work);
-        y /= std::sqrt(mdot(M, y, y, work));
-        if (nu < 0) y = -y;  // keep the direction (for the change test)
+        // y normalized; work = M·y before it (mdot's product), so the next M·x is at hand.
+        double norm = std::sqrt(ymy);
+        if (col > near) {
+          orthogonalize(M, out.vectors, near, col - near, y, work);
+          norm = std::sqrt(mdot(M, y, y, work));
+        }
+        if (nu < 0) norm = -norm;  // keep the direction (for the change test)
+        y /= norm;
+        mx = work / norm;
         const double change = (y - x).cwiseAbs().maxCoeff() / y.cwiseAbs().maxCoeff();
         x = y;
         // Converged: the vector no longer moves and the correction is at its round-off
-        // floor (it stops shrinking; RQI otherwise shrinks it cubically). The eigenvalue
-        // is then taken from the vector (below).
-        if (change <= 1e-9 &&
-            (std::abs(step) >= 0.25 * std::abs(last_step) || std::abs(step) <= 1e-13 * std::abs(lambda)))
+        // floor (it stops shrinking; RQI otherwise shrinks it cubically), or the step
+        // that moved it by c ≤ 1e-5 leaves it an error ~c³, below that floor (with the
+        // shift's correction at 1e-10 of it: the iteration is in its cubic regime). The
+        // eigenvalue is then taken from the vector (below).
+        if ((change <= 1e-9 &&
+             (std::abs(step) >= 0.25 * std::abs(last_step) || std::abs(step) <= 1e-13 * std::abs(lambda))) ||
+            (change <= 1e-5 && std::abs(step) <= 1e-10 * std::abs(lambda)))
           done = true;
         last_step = step;
         if (lambda > a && lambda < b) {
@@ -457,14 +484,23 @@ BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int 
       throw std::runtime_error("bandEigenpairs: the inverse iteration for eigenvalue " + std::to_string(j) +
                                " did not converge");
     // The eigenvalue as the Rayleigh quotient of the vector (its error is the square of
-    // the vector's), summed in long double: σ + 1/ν carries the round-off of the solve
-    // near singularity (~ε·λ_max), the quotient does not. The vector carries it too
-    // (~ε·λ_max / the gap to its neighbours): one step of refinement with the residual
-    // r = Kx − λMx in long double, x ← x − (K − σM)⁻¹r with σ a little below λ (the
-    // neighbours' components then come out right to 1e-6·λ / the gap), removes it.
-    residual(K, M, x, quadratic(K, x) / quadratic(M, x), y);
-    f.factor(lambda * (1 - 1e-6));
-    f.solve(y.data());
+    // the vector's), summed in long double: the shift σ + ν / yᵀMy carries the round-off
+    // of the solve near singularity (~ε·λ_max), the quotient does not. The vector
+    // carries it too (~ε·λ_max / the gap to its neighbours): one step of refinement with
+    // the residual r = Kx − λMx in long double, x ← x − (K − σM)⁻¹r with σ a little below
+    // λ (the neighbours' components then come out right to 1e-6·λ / the gap), removes
+    // it. The solve by the LDLᵀ (σ is as far from λ as the iteration's last shifts were),
+    // or by the LU if its correction is not small (a pivot near zero).
+    residual(K, M, x, quadratic(K, x) / quadratic(M, x), mx);
+    const double sigma_r = lambda * (1 - 1e-6);
+    y = mx;
+    counts.set(sigma_r, f.negatives(sigma_r));
+    f.solveLdl(y.data());
+    if (!(y.cwiseAbs().maxCoeff() <= 1e-6 * x.cwiseAbs().maxCoeff())) {
+      y = mx;
+      f.factor(sigma_r);
+      f.solve(y.data());
+    }
     x -= y;
     orthogonalize(M, out.vectors, near, col - near, x, work);
     x /= std::sqrt(mdot(M, x, x, work));
