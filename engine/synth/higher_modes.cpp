@@ -26,6 +26,10 @@ HigherModes::HigherModes(const Eigen::VectorXd& omega, const Eigen::VectorXd& ze
     const double v[8] = {r.a(0, 0), r.a(0, 1), r.a(1, 0), r.a(1, 1), r.b0(0), r.b1(0), r.b0(1), r.b1(1)};
     for (int i = 0; i < 8; ++i) coef_[i][j] = v[i];
   }
+  rows2_.resize(static_cast<size_t>(ng_) * 2 * m_);
+  for (int g = 0; g < ng_; ++g) {
+    for (int j = 0; j < m_; ++j) rows2_[static_cast<size_t>(g) * 2 * m_ + 2 * j] = rows2_[static_cast<size_t>(g) * 2 * m_ + 2 * j + 1] = rows(g, j);
+  }
   u_.setZero(window + 2, participation.cols());
   for (Eigen::MatrixXd* x : {&start_x_, &cur_x_, &snap_x_}) x->setZero(2, m_);
   f0_.setZero(m_);
@@ -141,31 +145,29 @@ void HigherModes::moveTo(long k) {
   }
 }
 
-void HigherModes::project(const Eigen::MatrixXd& x, Eigen::VectorXd& w, Eigen::VectorXd& wd) const {
-  const double* xs = x.data();
-  const double* r = rows_.data();  // gears × modes, column-major: mode j's rows at [j·ng]
-  for (int g = 0; g < ng_; ++g) {
-    // Four partial sums each (a thousand modes' sum is otherwise one chain of additions).
-    double sq[4] = {0, 0, 0, 0}, sv[4] = {0, 0, 0, 0};
-    int j = 0;
-    for (; j + 4 <= m_; j += 4) {
-      for (int u = 0; u < 4; ++u) {
-        const double c = r[static_cast<size_t>(j + u) * ng_ + g];
-        sq[u] += c * xs[2 * (j + u)];
-        sv[u] += c * xs[2 * (j + u) + 1];
-      }
-    }
-    for (; j < m_; ++j) {
-      const double c = r[static_cast<size_t>(j) * ng_ + g];
-      sq[0] += c * xs[2 * j];
-      sv[0] += c * xs[2 * j + 1];
-    }
-    w(g) = (sq[0] + sq[1]) + (sq[2] + sq[3]);
-    wd(g) = (sv[0] + sv[1]) + (sv[2] + sv[3]);
-  }
-}
-
 namespace {
+
+// Σ_j c_j·q_j and Σ_j c_j·q̇_j over m modes of the state xs (q_j at [2j], q̇_j at [2j + 1])
+// with c2 = the coefficients twice each (c_j at [2j] and [2j + 1]): four partial sums
+// each (a thousand modes' sum is otherwise one chain of additions), mode j in sum j mod 4,
+// as eight lanes over the interleaved state. Built like stepKernel (the same bits on
+// AVX2 and the baseline).
+#if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void projectKernel(int m, const double* __restrict c2, const double* __restrict xs, double& w, double& wd) {
+  double s[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // s[2u]: q's sum u, s[2u + 1]: q̇'s
+  int j = 0;
+  for (; j + 4 <= m; j += 4) {
+    for (int l = 0; l < 8; ++l) s[l] += c2[2 * j + l] * xs[2 * j + l];
+  }
+  for (; j < m; ++j) {
+    s[0] += c2[2 * j] * xs[2 * j];
+    s[1] += c2[2 * j + 1] * xs[2 * j + 1];
+  }
+  w = (s[0] + s[2]) + (s[4] + s[6]);
+  wd = (s[1] + s[3]) + (s[5] + s[7]);
+}
 
 // One recurrence step of m modes (x, out: 2 × m column-major, q_j at [2j], q̇_j at
 // [2j + 1]; c: the eight coefficient arrays). Built for AVX2 and the baseline, without
@@ -185,6 +187,10 @@ void stepKernel(int m, const double* const* c, const double* __restrict f0, cons
 }
 
 }  // namespace
+
+void HigherModes::project(const Eigen::MatrixXd& x, Eigen::VectorXd& w, Eigen::VectorXd& wd) const {
+  for (int g = 0; g < ng_; ++g) projectKernel(m_, &rows2_[static_cast<size_t>(g) * 2 * m_], x.data(), w(g), wd(g));
+}
 
 void HigherModes::step(const Eigen::MatrixXd& x, Eigen::MatrixXd& out) const {
   const double* c[8];

@@ -66,6 +66,7 @@ class HigherModes : public timehist::AttachmentInput {
   int m_, ng_;
   double dt_;
   Eigen::MatrixXd part_, rows_;  // modes × inputs, gears × modes
+  std::vector<double> rows2_;     // per gear, its row with every entry twice (project())
   std::vector<ModeRecurrence> rec_;
   // rec_'s coefficients by kind, mode by mode (a vectorizable step): a00 a01 a10 a11,
   // b0(0) b1(0) b0(1) b1(1).
