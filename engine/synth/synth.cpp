@@ -94,25 +94,43 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
     }
     hq_.push_back(nullptr);
     hv_.push_back(nullptr);
-    // T_cg += P_jg·(Cq_cj·Hq + Cv_cj·Hv + Ca_cj·Ha), Ha = δ/M − 2ζω·Hv − ω²·Hq.
-    std::vector<double> hq(2 * nc_), hv(2 * nc_);
-    impulseSpectrum(j, 0);
-    std::copy(&cbuf_[0][0], &cbuf_[0][0] + 2 * nc_, hq.begin());
-    impulseSpectrum(j, 1);
-    std::copy(&cbuf_[0][0], &cbuf_[0][0] + 2 * nc_, hv.begin());
-    for (int c = 0; c < outputs_; ++c) {
-      const double cq = p_.out_q(c, j), cv = p_.out_v(c, j), ca = p_.out_a(c, j);
-      if (cq == 0.0 && cv == 0.0 && ca == 0.0) continue;
-      for (int g = 0; g < inputs(); ++g) {
-        const double pj = p_.participation(j, g);
-        fftw_complex* t = tf_[c * inputs() + g];
-        for (int b = 0; b < nc_; ++b) {
-          for (int ri = 0; ri < 2; ++ri) {
-            const double hqb = hq[2 * b + ri], hvb = hv[2 * b + ri];
-            const double hab = (ri == 0 ? minv_(j) / n_ : 0.0) - c_(j) * hvb - k_(j) * hqb;
-            t[b][ri] += pj * (cq * hqb + cv * hvb + ca * hab);
+  }
+  // The fast modes' transfer functions, T_cg = Σ_j P_jg·(Cq_cj·Hq_j + Cv_cj·Hv_j +
+  // Ca_cj·Ha_j) with Ha = δ/M − 2ζω·Hv − ω²·Hq: T = Wq·Hqᵀ + Wv·Hvᵀ (+ the δ term, real)
+  // over blocks of modes, as matrix products (a fine model's thousand fast modes into
+  // tens of channels).
+  constexpr int kBlock = 64;
+  const int nt = outputs_ * inputs();
+  if (!fast_.empty() && nt > 0) {
+    Eigen::MatrixXd t = Eigen::MatrixXd::Zero(nt, 2 * nc_);  // row c·inputs + g: [re im] by bin
+    Eigen::VectorXd delta = Eigen::VectorXd::Zero(nt);      // Σ_j P_jg·Ca_cj / (M_j·n)
+    const int nb = std::min<int>(kBlock, static_cast<int>(fast_.size()));
+    Eigen::MatrixXd hq(2 * nc_, nb), hv(2 * nc_, nb), wq(nt, nb), wv(nt, nb);
+    for (size_t first = 0; first < fast_.size(); first += kBlock) {
+      const int cnt = std::min<int>(kBlock, static_cast<int>(fast_.size() - first));
+      for (int jj = 0; jj < cnt; ++jj) {
+        const int j = fast_[first + jj];
+        impulseSpectrum(j, 0);
+        std::copy(&cbuf_[0][0], &cbuf_[0][0] + 2 * nc_, hq.col(jj).data());
+        impulseSpectrum(j, 1);
+        std::copy(&cbuf_[0][0], &cbuf_[0][0] + 2 * nc_, hv.col(jj).data());
+        for (int c = 0; c < outputs_; ++c) {
+          const double cq = p_.out_q(c, j), cv = p_.out_v(c, j), ca = p_.out_a(c, j);
+          for (int g = 0; g < inputs(); ++g) {
+            const double pj = p_.participation(j, g);
+            wq(c * inputs() + g, jj) = pj * (cq - ca * k_(j));
+            wv(c * inputs() + g, jj) = pj * (cv - ca * c_(j));
+            delta(c * inputs() + g) += pj * ca * minv_(j) / n_;
           }
         }
+      }
+      t.noalias() += wq.leftCols(cnt) * hq.leftCols(cnt).transpose();
+      t.noalias() += wv.leftCols(cnt) * hv.leftCols(cnt).transpose();
+    }
+    for (int k = 0; k < nt; ++k) {
+      for (int b = 0; b < nc_; ++b) {
+        tf_[k][b][0] = t(k, 2 * b) + delta(k);
+        tf_[k][b][1] = t(k, 2 * b + 1);
       }
     }
   }
