@@ -157,8 +157,9 @@ int cmdCheck(const Options& o) {
   const run::Model model = run::buildModel(cfg);
   run::Simulation sim(model);
   sim.reportStaticEvents(nullptr);
-  spdlog::info("{}: valid; {} gears, {} channels, {} steps", cfg.file, cfg.gears.size(),
-               sim.channelNames().size(), sim.totalSteps());
+  spdlog::info("{}: valid; {} gears, {} channels, {} steps{}", cfg.file, cfg.gears.size(),
+               sim.channelNames().size(), sim.totalSteps(),
+               model.eigensolver.empty() ? "" : "; modes by the " + model.eigensolver + " eigensolver");
   return kExitOk;
 }
 

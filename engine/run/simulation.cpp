@@ -135,7 +135,7 @@ int modesUsed(const config::RunConfig& cfg) {
 }
 
 Model buildModel(const config::RunConfig& cfg, ModeCache* cache, bool all_modes) {
-  Model m{cfg, {}, {}, {}, {}};
+  Model m{cfg, {}, {}, {}, {}, {}};
   std::string note;
   try {
     if (cfg.importedStructure()) {
@@ -163,11 +163,10 @@ Model buildModel(const config::RunConfig& cfg, ModeCache* cache, bool all_modes)
                                 std::to_string(stick.dofs()) + " modes");
       }
       const int count = all_modes ? 0 : used;
-      if (cache) {
-        m.modes = structure::buildModalModel(stick, *cache->get(cfg.stick, count), cfg.request());
-      } else {
-        m.modes = structure::buildModalModel(stick, structure::solveModes(stick, count), cfg.request());
-      }
+      const auto shapes = cache ? cache->get(cfg.stick, count)
+                                : std::make_shared<const structure::ModeShapes>(structure::solveModes(stick, count));
+      m.modes = structure::buildModalModel(stick, *shapes, cfg.request());
+      m.eigensolver = structure::eigenSolverName(shapes->solver);
     }
     if (cfg.lift.enabled()) {
       // The lift's nodes were inputs (a gear's node shares the gear's): one lift input.

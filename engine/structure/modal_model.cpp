@@ -310,6 +310,16 @@ int nodeOrderBandwidth(const StickModel& s, std::vector<int>* order) {
   return std::min(kd, s.dofs() - 1);
 }
 
+const char* eigenSolverName(EigenSolver how) {
+  switch (how) {
+    case EigenSolver::Auto: return "auto";
+    case EigenSolver::Dense: return "dense";
+    case EigenSolver::Sparse: return "sparse";
+    case EigenSolver::Banded: return "banded";
+  }
+  return "?";
+}
+
 ModeShapes solveModes(const StickModel& s, int count, EigenSolver how) {
   const int n = s.dofs();
   const double sym = s.symmetryFactor();
@@ -339,6 +349,7 @@ ModeShapes solveModes(const StickModel& s, int count, EigenSolver how) {
                  : banded ? (count > 0 ? std::clamp(count, nr + 1, n) : n)
                           : n;  // modes returned
   ModeShapes out;
+  out.solver = how;
   out.phi.setZero(n, nm);
   out.kind.assign(nm, ModeKind::Flexible);
   out.omega.setZero(nm);

@@ -29,6 +29,9 @@ struct Model {
   std::vector<runway::Profile> tracks;  // the runway under each gear (its lateral track)
   // An imported model's grids and lumped masses (for a save); null for a stick model.
   std::shared_ptr<const structure::GridModel> grids;
+  // A stick model's: the eigensolver that solved its modes (structure::eigenSolverName);
+  // empty for an imported or loaded model.
+  std::string eigensolver;
 };
 // Mode shapes of stick models by their params' fingerprint: one eigensolution per
 // structure in a process, shared by every run of it (a sweep's cases that do not change

@@ -66,15 +66,6 @@ struct ModalModel {
   void addForceComponents(int c);
 };
 
-// Mode shapes of the whole structure (dofs × modes): constructed rigid modes
-// (bounce, pitch, roll when the model has b and is not a half-model), then flexible
-// modes of the generalized eigenproblem at unit generalized mass, ascending
-// frequency, sign rule (w at the first node with |w| > 1e-9·max|w| positive).
-struct ModeShapes {
-  std::vector<ModeKind> kind;
-  Eigen::VectorXd omega, gen_mass;  // gen_mass of the whole aircraft (× symmetry factor)
-  Eigen::MatrixXd phi;
-};
 // How the flexible modes are solved for: every one by the dense generalized
 // eigensolver (Eigen); the lowest by shift-invert Lanczos on the sparse matrices
 // (Spectra: memory and time grow with DOFs × modes, not DOFs³); or the lowest by
@@ -83,6 +74,19 @@ struct ModeShapes {
 // only a few of many are wanted (count ≤ DOFs / 4), else banded when the node-ordered
 // bandwidth is at most kBandMax, else dense; below kSparseDofs dense.
 enum class EigenSolver { Auto, Dense, Sparse, Banded };
+// "auto", "dense", "sparse", "banded".
+const char* eigenSolverName(EigenSolver how);
+
+// Mode shapes of the whole structure (dofs × modes): constructed rigid modes
+// (bounce, pitch, roll when the model has b and is not a half-model), then flexible
+// modes of the generalized eigenproblem at unit generalized mass, ascending
+// frequency, sign rule (w at the first node with |w| > 1e-9·max|w| positive).
+struct ModeShapes {
+  std::vector<ModeKind> kind;
+  Eigen::VectorXd omega, gen_mass;  // gen_mass of the whole aircraft (× symmetry factor)
+  Eigen::MatrixXd phi;
+  EigenSolver solver = EigenSolver::Dense;  // the one that solved them (never Auto)
+};
 inline constexpr int kSparseDofs = StickModel::kDenseDofs + 1;
 inline constexpr int kBandMax = 16;
 // The bandwidth of the model's K and M with the DOFs in node order (w, a, b of node 1,
