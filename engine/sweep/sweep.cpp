@@ -66,6 +66,26 @@ bool caseDone(const config::SweepSpec& s, const config::SweepCase& c) {
 
 namespace {
 
+// Whether `dir` holds only what a claim killed before its manifest landed leaves: an
+// empty cases/ and the manifest's temporaries (sweep.json.tmp.<pid>, removed here).
+bool onlyAnInterruptedClaim(const fs::path& dir) {
+  std::error_code ec;
+  std::vector<fs::path> temporaries;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    const fs::file_status st = fs::symlink_status(e.path(), ec);
+    if (name == "cases" && fs::is_directory(st) && fs::is_empty(e.path(), ec)) continue;
+    if (name.rfind("sweep.json.tmp.", 0) == 0 && fs::is_regular_file(st)) {
+      temporaries.push_back(e.path());
+      continue;
+    }
+    return false;
+  }
+  if (ec) return false;
+  for (const fs::path& t : temporaries) fs::remove(t, ec);
+  return true;
+}
+
 // sweep.json: the sweep and its cases. A directory that holds another sweep's (or
 // anything else) is refused.
 void claimOutput(const config::SweepSpec& s, const std::vector<config::SweepCase>& cases, bool create) {
@@ -82,7 +102,7 @@ void claimOutput(const config::SweepSpec& s, const std::vector<config::SweepCase
                             "); expected a new or empty directory, or this sweep's own (the same sweep file and base config)");
     return;
   }
-  if (fs::exists(dir, ec) && !fs::is_empty(dir, ec))
+  if (fs::exists(dir, ec) && !fs::is_empty(dir, ec) && !onlyAnInterruptedClaim(dir))
     throw ConfigError(s.file, "output", "the directory " + s.output +
                                             " is not empty and holds no sweep.json; expected a new or empty directory");
   if (!create)

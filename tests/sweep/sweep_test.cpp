@@ -152,6 +152,28 @@ TEST(Sweep, KilledAnywhereAndResumedGivesTheSameTable) {
   }
 }
 
+// A sweep killed after creating its directory and before renaming its manifest into it
+// leaves an empty cases/ and sweep.json.tmp.<pid>: the next run takes that over (the
+// race the kill test above met under ASan), and anything else there is still refused.
+TEST(Sweep, AClaimKilledBeforeItsManifestLandedIsTakenOver) {
+  const fs::path dir = scratchDir("sweep_");
+  const fs::path file = writeSweep(dir, sweepText());
+  fs::create_directories(dir / "out" / "cases");
+  { std::ofstream(dir / "out" / "sweep.json.tmp.12345") << "{\n  \"sweep\": "; }
+  const Result r = runTaxidyn(dir, "sweep -q '" + file.string() + "'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::is_regular_file(dir / "out" / "sweep.json"));
+  EXPECT_FALSE(fs::exists(dir / "out" / "sweep.json.tmp.12345"));
+
+  const fs::path other = dir / "other";
+  fs::create_directories(other / "out" / "cases");
+  { std::ofstream(other / "out" / "notes.txt") << "mine\n"; }
+  const Result refused = runTaxidyn(other, "sweep -q '" + writeSweep(other, sweepText()).string() + "'");
+  EXPECT_EQ(refused.status, 2) << refused.err;
+  EXPECT_NE(refused.err.find("holds no sweep.json"), std::string::npos) << refused.err;
+  EXPECT_TRUE(fs::is_regular_file(other / "out" / "notes.txt"));
+}
+
 // A case that fails (RK4 beyond its stability limit: exit 3) is recorded with its status
 // and message and does not stop the others; the sweep exits 5.
 TEST(Sweep, AFailingCaseIsRecordedAndTheOthersRun) {
