@@ -429,7 +429,7 @@ Simulation::Simulation(const Model& model)
     if (lift_.enabled()) part.col(ng) = load_modes_.lift_row.tail(m_hi);
     // The iterative hybrid needs the exact response between samples; the plain hybrid's
     // decoupling estimate (an estimate) the Hermite interpolant of the exact samples, which
-    // costs a fine model's thousand modes two recurrence steps a sample, not a sincos each
+    // costs a fine model's thousand modes one recurrence step a sample, not a sincos each
     // at every evaluation.
     const auto between = iterative_ ? synth::BetweenSamples::Exact : synth::BetweenSamples::Hermite;
     hi_ = std::make_unique<synth::HigherModes>(load_modes_.omega.tail(m_hi), load_modes_.zeta.tail(m_hi),

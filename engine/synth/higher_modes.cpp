@@ -28,7 +28,8 @@ HigherModes::HigherModes(const Eigen::VectorXd& omega, const Eigen::VectorXd& ze
   }
   rows2_.resize(static_cast<size_t>(ng_) * 2 * m_);
   for (int g = 0; g < ng_; ++g) {
-    for (int j = 0; j < m_; ++j) rows2_[static_cast<size_t>(g) * 2 * m_ + 2 * j] = rows2_[static_cast<size_t>(g) * 2 * m_ + 2 * j + 1] = rows(g, j);
+    double* r2 = &rows2_[static_cast<size_t>(g) * 2 * m_];
+    for (int j = 0; j < m_; ++j) r2[2 * j] = r2[2 * j + 1] = rows(g, j);
   }
   u_.setZero(window + 2, participation.cols());
   for (Eigen::MatrixXd* x : {&start_x_, &cur_x_, &snap_x_}) x->setZero(2, m_);
@@ -197,7 +198,6 @@ void HigherModes::step(const Eigen::MatrixXd& x, Eigen::MatrixXd& out) const {
   for (int i = 0; i < 8; ++i) c[i] = coef_[i].data();
   stepKernel(m_, c, f0_.data(), f1_.data(), x.data(), out.data());
 }
-
 
 void HigherModes::from(double t) {
   if (between_ == BetweenSamples::Hermite) return;  // the window's samples are known

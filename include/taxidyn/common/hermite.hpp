@@ -2,8 +2,8 @@
 // Cubic Hermite interpolation on one interval: the value and slope at x of the cubic
 // that takes values r0, r1 and slopes d0, d1 at x0 < x1. Its slope is continuous across
 // samples when neighbouring intervals share the slope at their common sample (C¹); its
-// curvature jumps. The runway's sampled profiles and the iterative hybrid's estimate of
-// the higher modes between samples use it.
+// curvature jumps. The runway's sampled profiles and the plain hybrid's decoupling
+// estimate (the higher modes between samples, synth::HigherModes) use it.
 namespace taxidyn {
 
 struct HermiteValue {

@@ -62,6 +62,7 @@ class HigherModes : public timehist::AttachmentInput {
   void step(const Eigen::MatrixXd& x, Eigen::MatrixXd& out) const;
   // w, ẇ at the attachments of the state x (2 × modes).
   void project(const Eigen::MatrixXd& x, Eigen::VectorXd& w, Eigen::VectorXd& wd) const;
+  void sweep();  // Hermite: samples_ and last_x_ from the window's start
 
   int m_, ng_;
   double dt_;
@@ -80,14 +81,13 @@ class HigherModes : public timehist::AttachmentInput {
   bool has_begun_ = false;
   Eigen::VectorXd f0_, f1_;  // modal forces, scratch
   BetweenSamples between_;
-  Eigen::MatrixXd step_x_;  // 2 × modes, scratch of moveTo()
+  Eigen::MatrixXd step_x_;  // 2 × modes, scratch of moveTo() and sweep()
   // Hermite: w, ẇ at the attachments at samples n0 − 1 … n0 + rows + 1 (row r: sample
   // n0 − 1 + r; w of gear g in column g, ẇ in ng + g), and the state at the window's last
   // sample (what commit() carries on).
   stream::RowMatrix samples_;
   Eigen::MatrixXd last_x_;
   Eigen::VectorXd w_, wd_;  // per gear, scratch
-  void sweep();             // samples_ and last_x_ from the window's start
 };
 
 }  // namespace taxidyn::synth
