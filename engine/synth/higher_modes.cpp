@@ -28,7 +28,7 @@ HigherModes::HigherModes(const Eigen::VectorXd& omega, const Eigen::VectorXd& ze
   }
   rows2_.resize(static_cast<size_t>(ng_) * 2 * m_);
   for (int g = 0; g < ng_; ++g) {
-    double* r2 = &rows2_[static_cast<size_t>(g) * 2 * m_];
+    double* r2 = rows2_.data() + static_cast<size_t>(g) * 2 * m_;
     for (int j = 0; j < m_; ++j) r2[2 * j] = r2[2 * j + 1] = rows(g, j);
   }
   u_.setZero(window + 2, participation.cols());
@@ -190,7 +190,7 @@ void stepKernel(int m, const double* const* c, const double* __restrict f0, cons
 }  // namespace
 
 void HigherModes::project(const Eigen::MatrixXd& x, Eigen::VectorXd& w, Eigen::VectorXd& wd) const {
-  for (int g = 0; g < ng_; ++g) projectKernel(m_, &rows2_[static_cast<size_t>(g) * 2 * m_], x.data(), w(g), wd(g));
+  for (int g = 0; g < ng_; ++g) projectKernel(m_, rows2_.data() + static_cast<size_t>(g) * 2 * m_, x.data(), w(g), wd(g));
 }
 
 void HigherModes::step(const Eigen::MatrixXd& x, Eigen::MatrixXd& out) const {

@@ -130,7 +130,7 @@ void IntervalResponse::begin(const Eigen::Ref<const Eigen::MatrixXd>& x, const E
   for (int k = 0; k <= N; ++k) {
     const double* dk = d + static_cast<size_t>(k) * ms;
     for (int r = 0; r < R; ++r) {
-      const double* c = &csr_[static_cast<size_t>(r) * ms];
+      const double* c = csr_.data() + static_cast<size_t>(r) * ms;
       double acc = 0.0;
       for (int i = 0; i < ms; ++i) acc += c[i] * dk[i];
       pq_[static_cast<size_t>(k) * R + r] = acc;
@@ -211,7 +211,7 @@ void IntervalResponse::state(double tau, Eigen::Ref<Eigen::MatrixXd> x) const {
   const double s = tau / h_, ih = 1.0 / h_;
   const size_t ms = ser_.size();
   for (size_t i = 0; i < ms; ++i) {
-    const double* d = &coef_[i];  // d[k·ms]
+    const double* d = coef_.data() + i;  // d[k·ms]
     double q = d[N * ms], v = N * d[N * ms];
     for (int k = N - 1; k >= 1; --k) {
       q = q * s + d[k * ms];

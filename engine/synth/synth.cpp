@@ -175,7 +175,7 @@ void Synth::modalForces(const stream::Chunk& u) {
     const double* ui = &u.data(i, 0);
     double* fi = &f_(i, 0);
     for (int j : slow_) {
-      const double* pj = &pf_[j * ni];
+      const double* pj = pf_.data() + j * ni;
       double f = 0.0;
       for (int g = 0; g < ni; ++g) f += pj[g] * ui[g];
       fi[j] = f;
