@@ -447,14 +447,15 @@ BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int 
         mx = work / norm;
         const double change = (y - x).cwiseAbs().maxCoeff() / y.cwiseAbs().maxCoeff();
         x = y;
-        // Converged: the vector no longer moves and the correction is at its round-off
-        // floor (it stops shrinking; RQI otherwise shrinks it cubically), or the step
-        // that moved it by c ≤ 1e-5 leaves it an error ~c³, below that floor (with the
-        // shift's correction at 1e-10 of it: the iteration is in its cubic regime). The
-        // eigenvalue is then taken from the vector (below).
-        if ((change <= 1e-9 &&
-             (std::abs(step) >= 0.25 * std::abs(last_step) || std::abs(step) <= 1e-13 * std::abs(lambda))) ||
-            (change <= 1e-5 && std::abs(step) <= 1e-10 * std::abs(lambda)))
+        // Converged once the vector moves by c ≤ 1e-5 and either the shift's correction
+        // is at 1e-10 of λ (the iteration is in its cubic regime: the step leaves an
+        // error ~c³) or it has stopped shrinking (RQI otherwise shrinks it cubically):
+        // the vector is at its round-off floor, ~ε·λ_max/λ, which for the lower modes of
+        // a fine mesh is far above 1e-10 and which more passes do not lower. The
+        // refinement below removes that floor, and the eigenvalue is taken from the
+        // vector.
+        if (change <= 1e-5 &&
+            (std::abs(step) <= 1e-10 * std::abs(lambda) || std::abs(step) >= 0.25 * std::abs(last_step)))
           done = true;
         last_step = step;
         if (lambda > a && lambda < b) {

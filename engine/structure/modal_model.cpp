@@ -327,10 +327,10 @@ ModeShapes solveModes(const StickModel& s, int count, EigenSolver how) {
   const int nr = roll ? 3 : 2;
   if (how == EigenSolver::Auto) {
     how = EigenSolver::Dense;
-    if (n >= kSparseDofs && count > 0 && 4 * count <= n) {
-      how = EigenSolver::Sparse;
-    } else if (n >= kSparseDofs && nodeOrderBandwidth(s) <= kBandMax) {
+    if (n >= kSparseDofs && nodeOrderBandwidth(s) <= kBandMax) {
       how = EigenSolver::Banded;
+    } else if (n >= kSparseDofs && count > 0 && 4 * count <= n) {
+      how = EigenSolver::Sparse;
     }
   }
   const bool sparse = how == EigenSolver::Sparse;

@@ -180,7 +180,22 @@ TEST(SparseModes, AStickModelsLowestModesAreTheDenseSolversModes) {
 
 TEST(SparseModes, AutoSolvesOnlyTheModesALargeModelsRunUses) {
   const structure::StickModel s = model("configs/beam600-20ch.toml", {});
-  EXPECT_EQ(structure::solveModes(s, 100).omega.size(), 100);  // sparse: 100 of 1202
+  const structure::ModeShapes few = structure::solveModes(s, 100);
+  EXPECT_EQ(few.omega.size(), 100);  // 100 of 1202
+  // A banded model goes to the band solver however few modes it wants (its lowest
+  // modes by Lanczos below the split): Lanczos alone is 4e-8 off in frequency and 6e-6
+  // in shape at the 100th mode (its error grows as λ/λ_1), the band solver is not.
+  EXPECT_EQ(few.solver, structure::EigenSolver::Banded);
+  // And the modes do not depend on how many are asked for: the lowest 100 of 300 are
+  // the 100 (the same iteration for each; 1e-12 allows for another split).
+  const structure::ModeShapes more = structure::solveModes(s, 300);
+  double f = 0, sh = 0;
+  for (int j = 3; j < 100; ++j) {
+    f = std::max(f, std::abs(few.omega(j) / more.omega(j) - 1));
+    sh = std::max(sh, (few.phi.col(j) - more.phi.col(j)).cwiseAbs().maxCoeff() / more.phi.col(j).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(f, 1e-12);
+  EXPECT_LT(sh, 1e-12);
   // Below structure::kSparseDofs DOFs, or most of the modes: dense, all of them.
   const structure::StickModel small = model("configs/reference-beam-am2.toml", {"structure.elements=120"});
   EXPECT_EQ(structure::solveModes(small, 14).omega.size(), small.dofs());

@@ -70,9 +70,10 @@ struct ModalModel {
 // eigensolver (Eigen); the lowest by shift-invert Lanczos on the sparse matrices
 // (Spectra: memory and time grow with DOFs × modes, not DOFs³); or the lowest by
 // bisection and inverse iteration on the matrices in node order when those are banded
-// (band_eigen.hpp: O(DOFs·kd²) a mode). Auto, for kSparseDofs DOFs or more: sparse when
-// only a few of many are wanted (count ≤ DOFs / 4), else banded when the node-ordered
-// bandwidth is at most kBandMax, else dense; below kSparseDofs dense.
+// (band_eigen.hpp: O(DOFs·kd²) a mode). Auto, for kSparseDofs DOFs or more: banded when
+// the node-ordered bandwidth is at most kBandMax, however few modes are wanted (Lanczos
+// alone loses accuracy with the mode's rank: ~ε·λ/λ_1), else sparse when only a few of
+// many are wanted (count ≤ DOFs / 4), else dense; below kSparseDofs dense.
 enum class EigenSolver { Auto, Dense, Sparse, Banded };
 // "auto", "dense", "sparse", "banded".
 const char* eigenSolverName(EigenSolver how);
