@@ -199,7 +199,7 @@ double mdot(const SymBand& M, const Eigen::VectorXd& x, const Eigen::VectorXd& y
   return x.dot(work);
 }
 
-void orthogonalize(const SymBand& M, const Eigen::MatrixXd& V, int first, int k, Eigen::VectorXd& x,
+void orthogonalize(const SymBand& M, const Eigen::Ref<const Eigen::MatrixXd>& V, int first, int k, Eigen::VectorXd& x,
                    Eigen::VectorXd& work) {
   if (k == 0) return;
   for (int pass = 0; pass < 2; ++pass) {
@@ -297,14 +297,24 @@ double lowestAbove(const SymBand& K, const SymBand& M, const Eigen::MatrixXd& ri
 }
 
 BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int count, double lower) {
+  BandEigenpairs out;
+  out.vectors.setZero(K.n(), count);
+  const BandEigenpairs e = bandEigenpairs(K, M, skip, count, lower, out.vectors);
+  out.lambda = e.lambda;
+  out.factorizations = e.factorizations;
+  return out;
+}
+
+BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int count, double lower,
+                              Eigen::Ref<Eigen::MatrixXd> vectors) {
   const int n = K.n();
-  if (M.n() != n || M.kd() != K.kd() || skip < 0 || count < 0 || skip + count > n)
+  if (M.n() != n || M.kd() != K.kd() || skip < 0 || count < 0 || skip + count > n || vectors.rows() != n ||
+      vectors.cols() != count)
     throw std::invalid_argument("bandEigenpairs: sizes do not match");
   Shifted f(K, M);
   Counts counts(f);
   BandEigenpairs out;
   out.lambda.setZero(count);
-  out.vectors.setZero(n, count);
   if (count == 0) return out;
   if (counts.at(lower) != skip)
     throw std::runtime_error("bandEigenpairs: " + std::to_string(counts.at(lower)) +
@@ -363,7 +373,7 @@ BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int 
       f.factor(sigma);
       int near = std::max(first, 0);
       while (near > 0 && out.lambda(near - 1) >= a - 1e-3 * std::abs(a)) --near;
-      Eigen::MatrixXd V = out.vectors.middleCols(near, std::max(first, 0) - near);
+      Eigen::MatrixXd V = vectors.middleCols(near, std::max(first, 0) - near);
       Eigen::MatrixXd Y(n, cb - ca);
       for (int i = 0; i < cb - ca; ++i) Y.col(i) = start(n, ca + i);
       for (int it = 0; it < 4; ++it) {
@@ -391,7 +401,7 @@ BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int 
       for (int i = 0; i < k; ++i) {
         if (first + i < col) continue;  // solved before (the cluster's start was below skip)
         out.lambda(first + i) = es.eigenvalues()(i);
-        out.vectors.col(first + i) = R.col(i);
+        vectors.col(first + i) = R.col(i);
       }
       j = ca + k;
       counts.solvedUpTo(j - 1);
@@ -412,7 +422,7 @@ BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int 
       const bool ldl = pass == 0;
       a = a0, b = b0;
       x = start(n, j);
-      orthogonalize(M, out.vectors, near, col - near, x, work);
+      orthogonalize(M, vectors, near, col - near, x, work);
       const double xmx = mdot(M, x, x, work);  // work = Mx
       x /= std::sqrt(xmx);
       mx = work / std::sqrt(xmx);
@@ -439,7 +449,7 @@ BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int 
         // y normalized; work = M·y before it (mdot's product), so the next M·x is at hand.
         double norm = std::sqrt(ymy);
         if (col > near) {
-          orthogonalize(M, out.vectors, near, col - near, y, work);
+          orthogonalize(M, vectors, near, col - near, y, work);
           norm = std::sqrt(mdot(M, y, y, work));
         }
         if (nu < 0) norm = -norm;  // keep the direction (for the change test)
@@ -503,11 +513,11 @@ BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int 
       f.solve(y.data());
     }
     x -= y;
-    orthogonalize(M, out.vectors, near, col - near, x, work);
+    orthogonalize(M, vectors, near, col - near, x, work);
     x /= std::sqrt(mdot(M, x, x, work));
     lambda = static_cast<double>(quadratic(K, x) / quadratic(M, x));
     out.lambda(col) = lambda;
-    out.vectors.col(col) = x;
+    vectors.col(col) = x;
     counts.solvedUpTo(j);
     ++j;
   }

@@ -379,12 +379,13 @@ ModeShapes solveModes(const StickModel& s, int count, EigenSolver how) {
   for (int r = 0; r < nr; ++r) out.gen_mass(r) = sym * mr(r);
 
   // Flexible modes: the generalized eigenproblem; its lowest nr span the rigid space.
-  Eigen::VectorXd lam;
-  Eigen::MatrixXd vec;
-  int first = nr;  // column of vec (and entry of lam) of the first flexible mode
+  // Their vectors go into out.phi's columns nr … nm − 1 (the band solver's straight
+  // there: no second DOFs × modes copy), lam(j − nr) their eigenvalues.
+  Eigen::VectorXd lam(nm - nr);
   if (sparse) {
+    Eigen::MatrixXd vec;
     lowestFlexible(s.Ksparse(), s.Msparse(), out.phi.leftCols(nr), nm - nr, lam, vec);
-    first = 0;
+    out.phi.rightCols(nm - nr) = vec;
     refuseMechanism(s, lam(0));
   } else if (banded) {
     std::vector<int> order;
@@ -403,40 +404,40 @@ ModeShapes solveModes(const StickModel& s, int count, EigenSolver how) {
     const int nf = nm - nr;
     const int below = split > low ? eigenvaluesBelow(K, M, split) - nr : 0;
     const int nl = std::clamp(below, 0, std::min(nf, n - nr - 1));
-    Eigen::VectorXd lam_l;
-    Eigen::MatrixXd vec_l;
-    if (nl > 0) lowestFlexible(s.Ksparse(), s.Msparse(), out.phi.leftCols(nr), nl, lam_l, vec_l);
-    BandEigenpairs e;
+    if (nl > 0) {
+      Eigen::VectorXd lam_l;
+      Eigen::MatrixXd vec_l;
+      lowestFlexible(s.Ksparse(), s.Msparse(), out.phi.leftCols(nr), nl, lam_l, vec_l);
+      lam.head(nl) = lam_l;
+      out.phi.middleCols(nr, nl) = vec_l;
+    }
+    // In node order first, then each column permuted to DOF order.
+    auto band = out.phi.middleCols(nr + nl, nf - nl);
     try {
-      e = bandEigenpairs(K, M, nr + nl, nf - nl, nl > 0 ? split : 0.5 * low);
+      lam.tail(nf - nl) = bandEigenpairs(K, M, nr + nl, nf - nl, nl > 0 ? split : 0.5 * low, band).lambda;
     } catch (const std::runtime_error& x) {
       throw std::runtime_error(std::string("the banded eigensolver failed: ") + x.what());
     }
-    lam.resize(nf);
-    vec.resize(n, nf);
-    if (nl > 0) {
-      lam.head(nl) = lam_l;
-      vec.leftCols(nl) = vec_l;
+    Eigen::VectorXd col(n);
+    for (int c = 0; c < nf - nl; ++c) {
+      col = band.col(c);
+      for (int i = 0; i < n; ++i) band(order[static_cast<size_t>(i)], c) = col(i);
     }
-    lam.tail(nf - nl) = e.lambda;
-    for (int i = 0; i < n; ++i) vec.block(order[static_cast<size_t>(i)], nl, 1, nf - nl) = e.vectors.row(i);
-    first = 0;
   } else {
     Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(s.K(), s.M());
-    lam = es.eigenvalues();
-    vec = es.eigenvectors();
-    if (!s.dense() && n > nr) refuseMechanism(s, lam(nr));
+    lam = es.eigenvalues().tail(n - nr);
+    out.phi.rightCols(n - nr) = es.eigenvectors().rightCols(n - nr);
+    if (!s.dense() && n > nr) refuseMechanism(s, lam(0));
   }
   for (int j = nr; j < nm; ++j) {
-    const int k = j - nr + first;
-    Eigen::VectorXd v = vec.col(k);
+    Eigen::VectorXd v = out.phi.col(j);
     // Remove any rigid content left by round-off, then unit generalized mass (whole aircraft).
     for (int r = 0; r < nr; ++r) v -= (out.phi.col(r).dot(Mv(v)) / mr(r)) * out.phi.col(r);
     const double vmv = v.dot(Mv(v));
     v /= std::sqrt(sym == 1.0 ? vmv : sym * vmv);
     fixSign(s, v);
     out.phi.col(j) = v;
-    out.omega(j) = std::sqrt(std::max(lam(k), 0.0));
+    out.omega(j) = std::sqrt(std::max(lam(j - nr), 0.0));
   }
   return out;
 }

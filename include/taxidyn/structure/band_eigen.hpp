@@ -55,6 +55,11 @@ struct BandEigenpairs {
 // one lies above it). Throws std::runtime_error if an eigenvalue cannot be isolated or
 // the iteration does not converge.
 BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int count, double lower);
+// The same, with the vectors written into `vectors` (n × count; e.g. columns of the
+// caller's mode matrix, so that no second n × count copy is made); the result's vectors
+// are left empty.
+BandEigenpairs bandEigenpairs(const SymBand& K, const SymBand& M, int skip, int count, double lower,
+                              Eigen::Ref<Eigen::MatrixXd> vectors);
 
 // The number of eigenvalues of K·φ = λ·M·φ below σ (the inertia of K − σM).
 int eigenvaluesBelow(const SymBand& K, const SymBand& M, double sigma);
