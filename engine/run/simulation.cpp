@@ -401,7 +401,7 @@ Simulation::Simulation(const Model& model)
       gear_c_ = stream::Chunk(wc, gear_.columns(), fdt);
     }
     u_ = stream::Chunk(wc, ng + (lift_.enabled() ? 1 : 0), fdt);
-    syn_ = stream::Chunk(wc, 3 * synth_->modes(), fdt);
+    syn_ = stream::Chunk(wc, 3 * synth_->outputModes(), fdt);  // no columns for the fast modes
     // Load modes kept as modal outputs: rigid and every flexible mode not in the
     // synthesis's transfer functions (those are held at their statics here).
     std::vector<char> fast(pl, 0);
@@ -664,7 +664,7 @@ void Simulation::firstCorrection(SimulationState& st, int rows, timehist::RowSel
 void Simulation::synthesize(SimulationState& st, const stream::Chunk& modal,
                             const stream::Chunk& gear, int every) {
   const int rows = modal.rows;
-  const int pt = th_.modes(), pk = static_cast<int>(keep_.size()), mf = synth_->modes();
+  const int pt = th_.modes(), pk = static_cast<int>(keep_.size()), mf = synth_->outputModes();
   strutInputs(gear, u_);
   synth_->process(st.synth, u_, syn_, &fast_out_, every);
   // Kept load modes: rigid from the time history, flexible from the synthesis plus statics.
@@ -672,7 +672,7 @@ void Simulation::synthesize(SimulationState& st, const stream::Chunk& modal,
   load_modal_.rows = rows;
   for (int i = load_modal_.firstRowOf(every); i < rows; i += every) {
     for (int k = 0; k < pk; ++k) {
-      const int j = keep_[k], f = flex_pos_[j];
+      const int j = keep_[k], f = flex_pos_[j] < 0 ? -1 : synth_->column(flex_pos_[j]);
       if (f < 0) {  // rigid: the time history's (its modes begin with every rigid one)
         for (int b = 0; b < 3; ++b) load_modal_.data(i, b * pk + k) = modal.data(i, b * pt + j);
         continue;

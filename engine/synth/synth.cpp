@@ -36,7 +36,6 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
   c_ = 2.0 * p_.zeta.cwiseProduct(p_.omega);
   k_ = p_.omega.cwiseProduct(p_.omega);
   minv_ = p_.gen_mass.cwiseInverse();
-  f_.setZero(p_.window, m_);
   xr_.setZero(m_, 2);
   // Flat copies for the per-sample loops: coefficients by kind, participation by mode.
   coef_.assign(8 * static_cast<size_t>(m_), 0.0);
@@ -51,7 +50,10 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
   }
   is_fast_.assign(m_, 0);
   for (int j = 0; j < m_; ++j) slow_.push_back(j);
-  if (p_.backend != Backend::Fft) return;
+  if (p_.backend != Backend::Fft) {
+    compactSlowModes();
+    return;
+  }
 
   // FFT of size ≥ 2L: the window's linear convolution with an L-sample impulse
   // response does not wrap round.
@@ -78,6 +80,7 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
   for (int j = 0; j < m_; ++j) {
     if (!is_fast_[j]) slow_.push_back(j);
   }
+  compactSlowModes();
   for (int k = 0; k < outputs_ * inputs(); ++k) {
     tf_.push_back(newSpectrum(nc_));
     for (int b = 0; b < nc_; ++b) tf_.back()[b][0] = tf_.back()[b][1] = 0.0;
@@ -153,6 +156,13 @@ void Synth::impulseSpectrum(int j, int comp) {
   }
 }
 
+void Synth::compactSlowModes() {
+  col_.assign(m_, -1);
+  for (size_t c = 0; c < slow_.size(); ++c) col_[slow_[c]] = static_cast<int>(c);
+  ms_ = static_cast<int>(slow_.size());
+  f_.setZero(p_.window, ms_);
+}
+
 Synth::~Synth() {
   for (auto* v : {&uspec_, &hq_, &hv_, &tf_}) {
     for (fftw_complex* s : *v) fftw_free(s);
@@ -173,12 +183,12 @@ void Synth::modalForces(const stream::Chunk& u) {
   const int ni = inputs();
   for (int i = 0; i < u.rows; ++i) {
     const double* ui = &u.data(i, 0);
-    double* fi = &f_(i, 0);
+    double* fi = f_.data() + static_cast<size_t>(i) * ms_;
     for (int j : slow_) {
       const double* pj = pf_.data() + j * ni;
       double f = 0.0;
       for (int g = 0; g < ni; ++g) f += pj[g] * ui[g];
-      fi[j] = f;
+      fi[col_[j]] = f;
     }
   }
 }
@@ -186,6 +196,8 @@ void Synth::modalForces(const stream::Chunk& u) {
 void Synth::process(SynthState& st, const stream::Chunk& u, stream::Chunk& out,
                     stream::Chunk* outputs, int every) {
   const int rows = u.rows;
+  if (out.columns() < 3 * ms_ || out.capacity() < rows || rows > f_.rows())
+    throw std::invalid_argument("Synth::process: the output chunk does not fit the window");
   out.first_step = st.step;
   out.rows = rows;
   modalForces(u);
@@ -198,9 +210,9 @@ void Synth::process(SynthState& st, const stream::Chunk& u, stream::Chunk& out,
   accelerations(rows, every, out);
   // Carry the last sample's state and force into the next window (its q, q̇ are always written).
   for (int j : slow_) {
-    st.x(0, j) = out.data(rows - 1, j);
-    st.x(1, j) = out.data(rows - 1, m_ + j);
-    st.f(j) = f_(rows - 1, j);
+    st.x(0, j) = out.data(rows - 1, col_[j]);
+    st.x(1, j) = out.data(rows - 1, ms_ + col_[j]);
+    st.f(j) = f_(rows - 1, col_[j]);
   }
   st.step += rows;
 }
@@ -249,7 +261,7 @@ void Synth::processRecurrence(SynthState& st, int rows, stream::Chunk& out, int 
       if (i == next) next += every;
     }
     if (i + 1 == rows) break;
-    stepModes(m_, coef_.data(), &f_(i, 0), &f_(i + 1, 0), q, v);
+    stepModes(m_, coef_.data(), f_.data() + static_cast<size_t>(i) * m_, f_.data() + static_cast<size_t>(i + 1) * m_, q, v);
   }
 }
 
@@ -266,7 +278,7 @@ void Synth::processFft(SynthState& st, const stream::Chunk& u, stream::Chunk& ou
     const ModeRecurrence& r = rec_[j];
     // Free response starts from x̃: x_k = A^k·x̃ + (h * f)_k within the window.
     const Eigen::Vector2d x0 = st.step > 0 ? Eigen::Vector2d(r.a * st.x.col(j) + r.b0 * st.f(j))
-                                           : Eigen::Vector2d(-r.b1 * f_(0, j));
+                                           : Eigen::Vector2d(-r.b1 * f_(0, col_[j]));
     for (int comp = 0; comp < 2; ++comp) {
       // Zero-state response: modal force spectrum times the response spectrum.
       const fftw_complex* h = comp == 0 ? hq_[j] : hv_[j];
@@ -281,7 +293,7 @@ void Synth::processFft(SynthState& st, const stream::Chunk& u, stream::Chunk& ou
       }
       fftw_execute_dft_c2r(inv_, cbuf_, rbuf_);
       Eigen::Vector2d xf = x0;
-      const int col = comp * m_ + j;
+      const int col = comp * ms_ + col_[j];
       for (int i = 0; i < rows; ++i) {
         out.data(i, col) = rbuf_[i] + xf(comp);
         xf = r.a * xf;
@@ -321,8 +333,11 @@ void Synth::accelerations(int rows, int every, stream::Chunk& out) const {
   const double *minv = minv_.data(), *c = c_.data(), *k = k_.data();
   for (int i = out.firstRowOf(every); i < rows; i += every) {
     double* q = &out.data(i, 0);
-    const double* f = &f_(i, 0);
-    for (int j : slow_) q[2 * m_ + j] = minv[j] * f[j] - c[j] * q[m_ + j] - k[j] * q[j];
+    const double* f = f_.data() + static_cast<size_t>(i) * ms_;
+    for (int j : slow_) {
+      const int cj = col_[j];
+      q[2 * ms_ + cj] = minv[j] * f[cj] - c[j] * q[ms_ + cj] - k[j] * q[cj];
+    }
   }
 }
 

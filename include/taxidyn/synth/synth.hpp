@@ -55,12 +55,18 @@ class Synth {
   int inputs() const { return static_cast<int>(p_.participation.cols()); }
   SynthState initialState() const;  // at rest at sample 0
   const std::vector<ModeRecurrence>& recurrences() const { return rec_; }
-  // Modes summed into the transfer functions (FFT backend with outputs); their
-  // columns of `out` are not written and their part of the outputs goes to `outputs`.
+  // Modes summed into the transfer functions (FFT backend with outputs); they have no
+  // columns in `out` and their part of the outputs goes to `outputs`.
   const std::vector<int>& fastModes() const { return fast_; }
+  // The modes carried as modal outputs (all but the fast ones), and the column of mode
+  // j's q among them (its q̇ at outputModes() + column(j), q̈ at 2·outputModes() + …; −1
+  // for a fast mode). Without fast modes column(j) = j.
+  int outputModes() const { return ms_; }
+  int column(int j) const { return col_[j]; }
 
   // `u`: input force increments (columns = inputs) for samples st.step … ; writes
-  // `out` (columns q, q̇, q̈, each m wide, increments) for the rows whose sample index
+  // `out` (columns q, q̇, q̈, each outputModes() wide, increments; at least that many
+  // columns and rows) for the rows whose sample index
   // is a multiple of `every` (the others are not needed downstream: only their inputs
   // count), and the fast modes' part of the outputs into `outputs` (if there are fast
   // modes) for every row.
@@ -74,12 +80,13 @@ class Synth {
   void processFast(SynthState& st, int rows, stream::Chunk& outputs);
   void impulseSpectrum(int j, int comp);  // of q (comp 0) or q̇ (1) into cbuf_, ÷ n_
   void accelerations(int rows, int every, stream::Chunk& out) const;  // rows every `every`
+  void compactSlowModes();  // col_, ms_ and f_ from slow_
 
   SynthParams p_;
   int m_;
   std::vector<ModeRecurrence> rec_;
   Eigen::VectorXd c_, k_, minv_;  // 2ζω, ω², 1/M
-  stream::RowMatrix f_;           // window × modes: modal forces of the current window
+  stream::RowMatrix f_;           // window × outputModes(): the slow modes' forces this window
   Eigen::MatrixXd xr_;            // modes × 2: the recurrence's running state (q, q̇)
   std::vector<double> coef_;      // 8 × modes: A00 A01 A10 A11 B0q B0v B1q B1v, by kind
   std::vector<double> pf_;        // modes × inputs, row-major participation
@@ -94,6 +101,8 @@ class Synth {
   std::vector<int> fast_;                // modes in the transfer functions
   std::vector<char> is_fast_;            // per mode
   std::vector<int> slow_;                // the other modes, carried as modal outputs
+  std::vector<int> col_;                 // per mode: its column among slow_, −1 if fast
+  int ms_ = 0;                           // slow_.size()
   std::vector<fftw_complex*> tf_;        // per (output, input): Σ_fast transfer spectra
   int outputs_ = 0;
 };
