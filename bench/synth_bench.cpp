@@ -115,12 +115,14 @@ void BM_Run(benchmark::State& state, std::vector<std::string> overrides) {
     first_cpu[key] = threadCpuSeconds() - t0;
   }
 
-  long steps = 0;
+  long steps = 0, rhs = 0, accepted = 0;
   const double cpu0 = threadCpuSeconds();
   for (auto _ : state) {
     taxidyn::run::Simulation sim(model);
     const taxidyn::run::RunStats rs = sim.run({}, nullptr);
     steps += rs.steps;
+    rhs += rs.rhs_evaluations;
+    accepted += rs.accepted_steps;
     benchmark::DoNotOptimize(rs);
   }
   const double cpu = threadCpuSeconds() - cpu0;
@@ -128,6 +130,11 @@ void BM_Run(benchmark::State& state, std::vector<std::string> overrides) {
   state.SetItemsProcessed(steps);
   state.counters["sim_s_per_cpu_s"] =
       cfg.motion.duration * static_cast<double>(state.iterations()) / cpu;
+  // The time history's throughput: output-grid samples, integrator steps (RK4: one a
+  // sample; adaptive: the accepted ones) and right-hand-side evaluations per CPU second.
+  state.counters["samples_per_cpu_s"] = static_cast<double>(steps) / cpu;
+  state.counters["th_steps_per_cpu_s"] = static_cast<double>(accepted > 0 ? accepted : steps) / cpu;
+  state.counters["rhs_per_cpu_s"] = static_cast<double>(rhs) / cpu;
   state.counters["first_run_ms"] = 1e3 * first_cpu[key];
 }
 
@@ -139,6 +146,19 @@ BENCHMARK_CAPTURE(BM_Run, hybrid_8_14_fft, std::vector<std::string>{"analysis.sy
 // Direct time history with 14 modes.
 BENCHMARK_CAPTURE(BM_Run, time_history_14,
                   std::vector<std::string>{"analysis.method=time-history", "analysis.th_modes=14"})
+    ->Unit(benchmark::kMillisecond);
+// The time history's throughput by modes and integrator (direct method: the loads are
+// recovered from its modes, no synthesis).
+BENCHMARK_CAPTURE(BM_Run, time_history_8,
+                  std::vector<std::string>{"analysis.method=time-history", "analysis.th_modes=8"})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Run, time_history_8_rk4,
+                  std::vector<std::string>{"analysis.method=time-history", "analysis.th_modes=8",
+                                           "analysis.integrator=rk4"})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Run, time_history_14_rk4,
+                  std::vector<std::string>{"analysis.method=time-history", "analysis.th_modes=14",
+                                           "analysis.integrator=rk4"})
     ->Unit(benchmark::kMillisecond);
 
 void BM_Synth(benchmark::State& state, Backend backend) {

@@ -41,6 +41,7 @@ struct Options {
   std::string shard;              // sweep --shard K/N
   bool no_progress = false;       // sweep --no-progress
   bool no_share = false;          // sweep --no-share
+  bool timings = false;           // run --timings
 };
 
 // Set by SIGINT/SIGTERM: the run stops at the next window boundary.
@@ -59,6 +60,7 @@ int cmdRun(const Options& o) {
   j.resume = o.resume;
   j.facts = o.facts;
   j.progress = !o.quiet;
+  j.timings = o.timings;
   j.stop = &g_stop;
   std::signal(SIGINT, onStopSignal);
   std::signal(SIGTERM, onStopSignal);
@@ -191,6 +193,7 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   run->add_option("--resume", o.resume, "continue the run of this config from a checkpoint FILE");
   run->add_option("--facts", o.facts, "write the run facts (wall time, peak RSS, host) to FILE instead of the summary");
+  run->add_flag("--timings", o.timings, "print the run's time by stage on stderr when it completes (even with -q)");
   CLI::App* sw = app.add_subcommand("sweep", "run the cases of a sweep file, locally or on Slurm; one table of peaks");
   sw->add_option("sweep", o.config, "TOML sweep file")->required();
   sw->add_option("-j,--jobs", o.sweep.jobs, "worker processes (default: the number of cores)")->check(CLI::NonNegativeNumber);

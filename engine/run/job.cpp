@@ -1,6 +1,7 @@
 #include "taxidyn/run/job.hpp"
 
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -143,12 +144,48 @@ std::string endingJson(const Ending& end) {
   return f;
 }
 
+// CPU seconds (user + system) of this process so far.
+double processCpuSeconds() {
+  rusage ru{};
+  ::getrusage(RUSAGE_SELF, &ru);
+  return static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+// --timings: where the run's time went, in ms, on one line of stderr. The phases before
+// and after the stream are wall times here, its stages the Simulation's (StageSeconds);
+// start-up is the CPU time before runJob (exec, the static executable's start, the
+// command line), and "other" the process's CPU time not in any of them.
+void printTimings(double startup, double config, double model, double setup, const StageSeconds& s,
+                  double writing, double finish, double total_cpu) {
+  const double output = s.output - s.writing;  // formatting (the sinks' work but the system's)
+  const double parts[] = {startup, config, model, setup, s.time_history, s.coupling, s.synthesis,
+                          s.recovery, s.summary, output, writing, finish};
+  double sum = 0;
+  for (double p : parts) sum += p;
+  auto ms = [](double x) { return shortest(std::round(x * 1e5) / 1e2); };
+  std::fprintf(stderr,
+               "taxidyn: timings [ms]: start-up %s, config %s, model %s, set-up %s, time history %s, "
+               "coupling %s, synthesis %s, recovery %s, summary %s, formatting %s, writing %s, finish %s, "
+               "other %s; CPU in all %s\n",
+               ms(startup).c_str(), ms(config).c_str(), ms(model).c_str(), ms(setup).c_str(),
+               ms(s.time_history).c_str(), ms(s.coupling).c_str(), ms(s.synthesis).c_str(), ms(s.recovery).c_str(),
+               ms(s.summary).c_str(), ms(output).c_str(), ms(writing).c_str(), ms(finish).c_str(),
+               ms(std::max(0.0, total_cpu - sum)).c_str(), ms(total_cpu).c_str());
+}
+
 }  // namespace
 
 int runJob(const JobOptions& o) {
   const auto t_start = std::chrono::steady_clock::now();
+  const double cpu_start = processCpuSeconds();
+  auto since = [](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  };
   const config::RunConfig cfg = config::loadConfig(o.config, o.sets);
+  const double t_config = since(t_start);
   const Model model = buildModel(cfg, o.cache);
+  const double t_model = since(t_start) - t_config;
   Simulation sim(model);
   if (cfg.analysis.synthesizes()) {
     spdlog::info("{}: {}, {}-mode time history, {}-mode synthesis ({}, window {}), dt = {}, {} steps, {} channels",
@@ -223,9 +260,11 @@ int runJob(const JobOptions& o) {
     return rs;
   };
   Outcome outcome;
+  double t_drive = 0;
   try {
     ProgressBar bar(o.progress);
     opt.progress = [&](double t, double d) { bar(t, d); };
+    t_drive = since(t_start);
     outcome = drive(sim, st, sinks, kept, opt);
   } catch (const NumericalError& e) {
     // Keep every complete window, say where it stops, and report the fault.
@@ -243,9 +282,17 @@ int runJob(const JobOptions& o) {
                  o.checkpoint.empty() ? "" : "; checkpoint " + o.checkpoint);
     return sig == SIGINT ? 130 : 143;
   }
+  const double t_summary = since(t_start);
   const RunStats rs = finishSummary();
   spdlog::info("done: {} steps in {:.3f} s, peak RSS {:.1f} MB", rs.steps, rs.wall_seconds,
                rs.peak_rss_bytes / 1048576.0);
+  if (o.timings) {
+    double writing = 0;
+    for (const stream::Sink* s : sinks) writing += s->writeSeconds();
+    // With the sinks' closing (its flush and sync), which follows the stream.
+    printTimings(cpu_start, t_config, t_model, t_drive - t_config - t_model, rs.stages, writing,
+                 since(t_start) - t_summary, processCpuSeconds());
+  }
   return 0;
 }
 

@@ -789,6 +789,14 @@ void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& 
   const int every = summary ? 1 : stride;
   timehist::RowSelection sel{every * k, hybrid_ ? k : every * k};
   const int rows = static_cast<int>(std::min<long>(modal_.capacity(), n_samples_ - st.th.step));
+  // Each stage's wall time into stages_ (a clock read between stages: ~20 ns each).
+  using clock = std::chrono::steady_clock;
+  auto mark = clock::now();
+  auto lap = [&mark](double& total) {
+    const auto now = clock::now();
+    total += std::chrono::duration<double>(now - mark).count();
+    mark = now;
+  };
   // The stream: time history → (synthesis) → loads → summary and sinks.
   try {
     if (iterative_) {
@@ -801,7 +809,11 @@ void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& 
     throw;
   }
   reportEvents(summary, std::numeric_limits<double>::infinity());
-  if (shadow_) firstCorrection(st, rows, sel);
+  lap(iterative_ ? stages_.coupling : stages_.time_history);
+  if (shadow_) {
+    firstCorrection(st, rows, sel);
+    lap(stages_.coupling);
+  }
   coupling_.decoupling = st.coupling.decoupling;
   coupling_.failed_at = st.coupling.failed_at;
   coupling_.windows = st.coupling.windows;
@@ -820,6 +832,7 @@ void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& 
       if (mc->rows == 0) return;
     }
     synthesize(st, *mc, *gc, every);
+    lap(stages_.synthesis);
     fillChannels(kept_loads_, load_modal_, *gc, out_, every);
     if (!synth_->fastModes().empty()) {
       // The fast modes' part of the load channels, from the transfer functions.
@@ -832,9 +845,16 @@ void Simulation::advance(SimulationState& st, const std::vector<stream::Sink*>& 
     fillChannels(loads_, modal_, gear_, out_, every);
   }
   checkBounds(out_, every);
+  lap(stages_.recovery);
   if (summary) summary->update(out_, gc);
+  lap(stages_.summary);
+  double written = 0;  // the sinks' time in the system's writes, before and after
+  for (const stream::Sink* s : sinks) written -= s->writeSeconds();
   for (stream::Sink* s : sinks) s->write(out_, stride);
   for (int i = 0; i < out_.rows; ++i) output_rows_ += (out_.first_step + i) % stride == 0;
+  for (const stream::Sink* s : sinks) written += s->writeSeconds();
+  stages_.writing += written;
+  lap(stages_.output);
 }
 
 RunStats Simulation::stats(double wall_seconds) const {
@@ -847,6 +867,7 @@ RunStats Simulation::stats(double wall_seconds) const {
   stats.split_steps = th_.splitSteps();
   stats.wall_seconds = wall_seconds;
   stats.peak_rss_bytes = stream::peakRssBytes();
+  stats.stages = stages_;
   stats.decoupling = coupling_.decoupling;
   stats.decoupling_failed_at = coupling_.failed_at;
   stats.windows = coupling_.windows;

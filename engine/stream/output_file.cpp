@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 
 #include "taxidyn/common/error.hpp"
@@ -11,6 +12,19 @@ namespace taxidyn::stream {
 
 namespace {
 bool isStdout(const std::string& path) { return path == "-"; }
+
+// Adds the wall time of its scope to a total (the time the system takes our bytes).
+class WriteClock {
+ public:
+  explicit WriteClock(double& total) : total_(total), t0_(std::chrono::steady_clock::now()) {}
+  ~WriteClock() { total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
+  WriteClock(const WriteClock&) = delete;
+  WriteClock& operator=(const WriteClock&) = delete;
+
+ private:
+  double& total_;
+  std::chrono::steady_clock::time_point t0_;
+};
 
 // An existing path that is neither a regular file nor a directory (a device, fifo, socket).
 bool isSpecial(const std::string& path) {
@@ -80,6 +94,7 @@ void OutputFile::reopen(long bytes) {
 void OutputFile::write(const void* data, size_t n) {
   if (n == 0) return;
   if (!f_) fail("write failed", EBADF);
+  const WriteClock clock(write_seconds_);
   errno = 0;
   if (std::fwrite(data, 1, n, f_) != n) fail("write failed", errno);
   bytes_ += static_cast<long>(n);
@@ -90,6 +105,7 @@ void OutputFile::flush() {
     if (state_ == State::Idle) fail("write failed", EBADF);
     return;  // closed: flushed already
   }
+  const WriteClock clock(write_seconds_);
   errno = 0;
   if (std::fflush(f_) != 0) fail("write failed", errno);
 }
@@ -105,8 +121,11 @@ void OutputFile::close() {
   // On disk before the rename, so a file under the final name is a complete one; write-back
   // errors (a full disk, a quota) show here. Devices and pipes cannot sync (EINVAL).
   int err = 0;
-  if (!inPlace() && ::fsync(::fileno(f)) != 0 && errno != EINVAL) err = errno;
-  if (std::fclose(f) != 0 && err == 0) err = errno != 0 ? errno : EIO;
+  {
+    const WriteClock clock(write_seconds_);
+    if (!inPlace() && ::fsync(::fileno(f)) != 0 && errno != EINVAL) err = errno;
+    if (std::fclose(f) != 0 && err == 0) err = errno != 0 ? errno : EIO;
+  }
   state_ = inPlace() ? State::Done : State::Closed;
   if (err != 0) fail("close failed", err);
 }

@@ -1,9 +1,12 @@
 // The command line as users call it: exit statuses, messages, streamed output.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <string>
 
 #include "support/cli_helpers.hpp"
@@ -174,4 +177,57 @@ TEST(Cli, SetOverridesMayComeBeforeTheConfig) {
   const Result bad = cli("check -q --set motion.duration=-1.0 '" + reference() + "'");
   EXPECT_EQ(bad.status, 2);
   EXPECT_NE(bad.err.find("motion.duration"), std::string::npos) << bad.err;
+}
+
+namespace {
+
+// The figures of `taxidyn: timings [ms]: name value, …; CPU in all value` by name.
+std::map<std::string, double> timings(const std::string& err) {
+  std::map<std::string, double> t;
+  const size_t at = err.find("taxidyn: timings [ms]: ");
+  if (at == std::string::npos) return t;
+  std::string line = err.substr(at + 23, err.find('\n', at) - at - 23);
+  for (char& c : line) c = c == ';' ? ',' : c;
+  std::stringstream ss(line);
+  for (std::string item; std::getline(ss, item, ',');) {
+    const size_t sp = item.find_last_of(' ');
+    t[item.substr(item.find_first_not_of(' '), sp - item.find_first_not_of(' '))] = std::stod(item.substr(sp + 1));
+  }
+  return t;
+}
+
+}  // namespace
+
+TEST(Cli, TimingsPartitionTheRunByStageWithinItsWallTime) {
+  const fs::path d = scratch();
+  for (const std::string method : {"hybrid", "time-history"}) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Result r = cli("run " + reference() + " -q --timings -o " + (d / "o.csv").string() +
+                         " --set analysis.method=" + method);
+    const double wall_ms = 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ASSERT_EQ(r.status, 0) << r.err;
+    const std::map<std::string, double> t = timings(r.err);
+    const char* names[] = {"start-up", "config", "model", "set-up", "time history", "coupling", "synthesis",
+                           "recovery", "summary", "formatting", "writing", "finish", "other", "CPU in all"};
+    double parts = 0;
+    for (const char* n : names) {
+      ASSERT_TRUE(t.count(n)) << method << ": no " << n << " in " << r.err;
+      EXPECT_GE(t.at(n), 0.0) << n;
+      if (std::string(n) != "CPU in all" && std::string(n) != "other") parts += t.at(n);
+    }
+    // Each piece of the run is counted once: they fit in the process's life (measured
+    // from outside, so it includes the shell's fork and exec), and they are the stages
+    // the method has (the time history's synthesis and coupling are none).
+    EXPECT_LE(parts, wall_ms + 1.0) << method;
+    EXPECT_GT(t.at("time history"), 0.0);
+    EXPECT_GT(t.at("formatting"), 0.0);
+    EXPECT_GT(t.at("writing"), 0.0);
+    if (method == "hybrid") {
+      EXPECT_GT(t.at("synthesis"), 0.0);
+      EXPECT_GT(t.at("coupling"), 0.0);  // the decoupling estimate, on by default
+    } else {
+      EXPECT_EQ(t.at("synthesis"), 0.0);
+      EXPECT_EQ(t.at("coupling"), 0.0);
+    }
+  }
 }

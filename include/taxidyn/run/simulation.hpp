@@ -75,6 +75,14 @@ std::string modelKey(const config::RunConfig& cfg);
 // its modes, grids, shapes and every channel's recovery map.
 void saveModalModel(const Model& model, const std::string& path);
 
+// Wall seconds of the run's stages, summed over its windows (one thread: its CPU time,
+// plus what other processes took meanwhile). output: the sinks' write(), formatting
+// included; of it, writing: handing the bytes to the system (the sinks' writeSeconds()
+// during the stream; their closing comes after it).
+struct StageSeconds {
+  double time_history = 0, coupling = 0, synthesis = 0, recovery = 0, summary = 0, output = 0, writing = 0;
+};
+
 struct RunStats {
   long steps = 0;           // integration steps taken [-]
   long output_rows = 0;     // rows written to the sinks [-]
@@ -84,6 +92,7 @@ struct RunStats {
   long rejected_steps = 0;  // adaptive scheme: rejected trial steps [-]
   double wall_seconds = 0;  // [s]
   long peak_rss_bytes = 0;  // [bytes]
+  StageSeconds stages;      // this process's part of the run (not a resumed run's past)
   // Hybrid with the decoupling estimate: per gear the largest change of the strut force
   // in the first correction [force]; the time it failed at (−1: it did not) [time].
   std::vector<double> decoupling;
@@ -210,6 +219,7 @@ class Simulation {
   long n_samples_;
   bool stop_on_[timehist::kEventKinds] = {};  // by EventKind: ends the run
   long output_rows_ = 0;
+  StageSeconds stages_;
   stream::Chunk modal_, gear_;                // time history, every dt
   stream::Chunk modal_c_, gear_c_;            // the same on the synthesis grid (fd_dt > dt)
   stream::Chunk u_, syn_, load_modal_, fast_out_, out_;

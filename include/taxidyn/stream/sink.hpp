@@ -38,6 +38,8 @@ class Sink {
   // Instead of begin(): reopen the .partial file, cut it to `pos`, and go on from there.
   // Throws IoError if the file is missing or shorter than `pos`.
   virtual void resume(const std::vector<std::string>& names, const SinkPosition& pos) = 0;
+  // Wall seconds spent handing bytes to the system (the rest of write() formats them).
+  virtual double writeSeconds() const { return 0.0; }
 };
 
 // The file under a sink: written as "<path>.partial", renamed to <path> when complete.
@@ -58,6 +60,7 @@ class OutputFile {
   const std::string& partialPath() const { return partial_; }  // empty when in place
   std::string where() const;  // the name for messages: the path or "standard output"
   long bytes() const { return bytes_; }  // handed to the file so far [bytes]
+  double writeSeconds() const { return write_seconds_; }  // in write, flush, close [s]
   bool isOpen() const { return state_ == State::Open; }
 
   void create();              // open empty for writing
@@ -74,6 +77,7 @@ class OutputFile {
   std::string path_, partial_;
   std::FILE* f_ = nullptr;
   long bytes_ = 0;
+  double write_seconds_ = 0.0;
   State state_ = State::Idle;
 };
 
@@ -90,6 +94,7 @@ class CsvSink : public Sink {
   SinkPosition flushedPosition() override;
   void resume(const std::vector<std::string>& names, const SinkPosition& pos) override;
   const std::string& partialPath() const { return file_.partialPath(); }
+  double writeSeconds() const override { return file_.writeSeconds(); }
 
  private:
   void flush();
@@ -123,6 +128,7 @@ class F64Sink : public Sink {
   SinkPosition flushedPosition() override;
   void resume(const std::vector<std::string>& names, const SinkPosition& pos) override;
   const std::string& partialPath() const { return file_.partialPath(); }
+  double writeSeconds() const override { return file_.writeSeconds(); }
   std::string sidecarPath() const { return file_.path() + ".json"; }
 
  private:
