@@ -240,6 +240,8 @@ void stepModes(int m, const double* __restrict c, const double* __restrict f0,
 }  // namespace
 
 void Synth::processRecurrence(SynthState& st, int rows, stream::Chunk& out, int every) {
+  // The recurrence backend has no fast modes: every mode is slow, column(j) = j and
+  // outputModes() = m_, so mode j's q, q̇ and force are at j, m_ + j and f_(·, j).
   // The first sample: at rest at the start of the run, else one step from the carry.
   for (int j = 0; j < m_; ++j) {
     const ModeRecurrence& r = rec_[j];
