@@ -708,9 +708,9 @@ AnalysisParams readAnalysis(TableReader& root, int dofs, const timehist::MotionP
     r.fail("output_dt", r.seen("output_dt", a.output_dt),
            "a whole multiple of fd_dt = " + shortest(a.fd_dt) + " [time]");
   if (r.has("window")) a.window = r.integer("window", 16, kMaxWindow, "a window length in samples");
-  const SynthChoice synths[] = {SynthChoice::Auto, SynthChoice::Fft, SynthChoice::Recurrence};
+  const SynthChoice synths[] = {SynthChoice::Auto, SynthChoice::Fft, SynthChoice::Recurrence, SynthChoice::Split};
   a.synth = synths[r.choice("synth", {synthChoiceName(synths[0]), synthChoiceName(synths[1]),
-                                      synthChoiceName(synths[2])}, 0)];
+                                      synthChoiceName(synths[2]), synthChoiceName(synths[3])}, 0)];
   const Integrator integrators[] = {Integrator::Rk4, Integrator::Dopri5};
   a.integrator = integrators[r.choice("integrator", {integratorName(integrators[0]), integratorName(integrators[1])},
                                       a.integrator == Integrator::Rk4 ? 0 : 1)];
@@ -1039,6 +1039,7 @@ const char* synthChoiceName(SynthChoice s) {
   switch (s) {
     case SynthChoice::Fft: return "fft";
     case SynthChoice::Recurrence: return "recurrence";
+    case SynthChoice::Split: return "split";
     case SynthChoice::Auto: break;
   }
   return "auto";

@@ -288,26 +288,33 @@ double toleranceInUse(const config::AnalysisParams& a) {
   return a.method == config::Method::Hybrid ? timehist::kHybridTolerance : timehist::kDirectTolerance;
 }
 
-// Auto: the cheaper backend by a flop model per sample (calibrated by tests/bench/):
-// the recurrence costs every mode, the FFT path only the modes that outlive a window
-// (per-mode FFT, ~150 flops per mode-sample) plus transforms per gear and channel.
+// Auto: the cheapest backend by a flop model per sample (calibrated by tests/bench/):
+// the recurrence costs every mode; the FFT and split paths only the modes that outlive
+// a window (FFT: per-mode FFT, ~150 flops per mode-sample; split: their recurrence)
+// plus transforms per gear and channel.
 synth::Backend chooseBackend(config::SynthChoice c, const structure::ModalModel& modes,
                              int gears, int channels, const config::AnalysisParams& a) {
-  if (c != config::SynthChoice::Auto) {
-    return c == config::SynthChoice::Fft ? synth::Backend::Fft : synth::Backend::Recurrence;
+  switch (c) {
+    case config::SynthChoice::Fft: return synth::Backend::Fft;
+    case config::SynthChoice::Recurrence: return synth::Backend::Recurrence;
+    case config::SynthChoice::Split: return synth::Backend::Split;
+    case config::SynthChoice::Auto: break;
   }
   const std::vector<int> flex = modes.flexible();
   const int mf = static_cast<int>(flex.size());
-  const int w = a.window > 0 ? a.window : kFftWindow;  // the FFT path's window
+  const int w = a.window > 0 ? a.window : kFftWindow;  // the FFT paths' window
   int slow = 0;
   for (int j : flex) {
     slow += !synth::decaysWithin(modes.omega(j), modes.zeta(j), a.dt * a.fd_stride, w / a.fd_stride + 2);
   }
   const double n = 2.0 * w, per_transform = 2.5 * n * std::log2(n) / w;
-  const double rec = mf * (10.0 + 3.0 * channels);
-  const double fft = slow * (150.0 + 3.0 * channels) + (gears + channels) * per_transform +
-                     8.0 * gears * channels * (n / 2 + 1) / w;
-  return fft < rec ? synth::Backend::Fft : synth::Backend::Recurrence;
+  const double per_mode = 10.0 + 3.0 * channels;  // a mode's step and its map to the channels
+  const double transforms = (gears + channels) * per_transform + 8.0 * gears * channels * (n / 2 + 1) / w;
+  const double rec = mf * per_mode;
+  const double fft = slow * (150.0 + 3.0 * channels) + transforms;
+  const double split = slow * per_mode + transforms;
+  if (rec <= split && rec <= fft) return synth::Backend::Recurrence;
+  return split <= fft ? synth::Backend::Split : synth::Backend::Fft;
 }
 
 timehist::IntegratorParams integratorParams(const config::AnalysisParams& a) {
@@ -333,7 +340,7 @@ synth::SynthParams synthParams(const structure::ModalModel& modes, const std::ve
   p.dt = a.dt * a.fd_stride;
   p.window = a.window / a.fd_stride + 2;  // the most synthesis samples one window holds
   p.backend = backend;
-  if (backend == synth::Backend::Fft) {
+  if (backend != synth::Backend::Recurrence) {
     // The load channels as outputs: fast modes go straight into transfer functions.
     p.out_q = loads.mapQ()(Eigen::all, flex);
     p.out_v = loads.mapV()(Eigen::all, flex);
@@ -376,7 +383,7 @@ Simulation::Simulation(const Model& model)
   if (hybrid_) backend_ = chooseBackend(cfg.analysis.synth, load_modes_, ng, loads_.channels(), cfg.analysis);
   a_ = cfg.analysis;
   a_.tolerance = toleranceInUse(a_);
-  if (a_.window == 0) a_.window = hybrid_ && backend_ == synth::Backend::Fft ? kFftWindow : kShortWindow;
+  if (a_.window == 0) a_.window = hybrid_ && backend_ != synth::Backend::Recurrence ? kFftWindow : kShortWindow;
   const int w = a_.window;
   const int pl = load_modes_.modes();
   modal_ = stream::Chunk(w, 3 * th_.modes(), cfg.analysis.dt);

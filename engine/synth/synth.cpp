@@ -6,7 +6,14 @@
 
 namespace taxidyn::synth {
 
-const char* backendName(Backend b) { return b == Backend::Fft ? "fft" : "recurrence"; }
+const char* backendName(Backend b) {
+  switch (b) {
+    case Backend::Fft: return "fft";
+    case Backend::Split: return "split";
+    case Backend::Recurrence: break;
+  }
+  return "recurrence";
+}
 
 namespace {
 
@@ -34,21 +41,14 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
     rec_.push_back(discretize(p_.omega(j), p_.zeta(j), p_.gen_mass(j), p_.dt));
   }
   eq_ = ModalCoefficients(p_.omega, p_.zeta, p_.gen_mass);
-  xr_.setZero(m_, 2);
-  // Flat copies for the per-sample loops: coefficients by kind, participation by mode.
-  coef_.assign(8 * static_cast<size_t>(m_), 0.0);
-  for (int j = 0; j < m_; ++j) {
-    const ModeRecurrence& r = rec_[j];
-    const double c[8] = {r.a(0, 0), r.a(0, 1), r.a(1, 0), r.a(1, 1), r.b0(0), r.b0(1), r.b1(0), r.b1(1)};
-    for (int q = 0; q < 8; ++q) coef_[q * m_ + j] = c[q];
-  }
+  // A flat copy for the per-sample loops: participation by mode.
   pf_.resize(static_cast<size_t>(m_) * inputs());
   for (int j = 0; j < m_; ++j) {
     for (int g = 0; g < inputs(); ++g) pf_[j * inputs() + g] = p_.participation(j, g);
   }
   is_fast_.assign(m_, 0);
   for (int j = 0; j < m_; ++j) slow_.push_back(j);
-  if (p_.backend != Backend::Fft) {
+  if (p_.backend == Backend::Recurrence) {
     compactSlowModes();
     return;
   }
@@ -83,7 +83,7 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
     for (int b = 0; b < nc_; ++b) tf_.back()[b][0] = tf_.back()[b][1] = 0.0;
   }
   for (int j = 0; j < m_; ++j) {
-    if (!is_fast_[j]) {
+    if (!is_fast_[j] && p_.backend == Backend::Fft) {
       for (int comp = 0; comp < 2; ++comp) {
         impulseSpectrum(j, comp);
         fftw_complex* dst = newSpectrum(nc_);
@@ -171,6 +171,14 @@ void Synth::compactSlowModes() {
     mass(c) = p_.gen_mass(j);
   }
   eqc_ = ModalCoefficients(w, z, mass);
+  // Their recurrences' coefficients by kind, by column (the recurrence's step).
+  xr_.setZero(ms_, 2);
+  coef_.assign(8 * static_cast<size_t>(ms_), 0.0);
+  for (int c = 0; c < ms_; ++c) {
+    const ModeRecurrence& r = rec_[slow_[c]];
+    const double v[8] = {r.a(0, 0), r.a(0, 1), r.a(1, 0), r.a(1, 1), r.b0(0), r.b0(1), r.b1(0), r.b1(1)};
+    for (int q = 0; q < 8; ++q) coef_[q * ms_ + c] = v[q];
+  }
 }
 
 Synth::~Synth() {
@@ -219,6 +227,10 @@ void Synth::process(SynthState& st, const stream::Chunk& u, stream::Chunk& out,
     accelerations(rows, every, out);
   } else {
     processRecurrence(st, rows, out, every);  // the accelerations with the rows
+    if (!fast_.empty()) {
+      inputSpectra(u);
+      processFast(st, rows, *outputs);
+    }
   }
   // Carry the last sample's state and force into the next window (its q, q̇ are always written).
   for (int j : slow_) {
@@ -252,46 +264,52 @@ void stepModes(int m, const double* __restrict c, const double* __restrict f0,
 }  // namespace
 
 void Synth::processRecurrence(SynthState& st, int rows, stream::Chunk& out, int every) {
-  // The recurrence backend has no fast modes: every mode is slow, column(j) = j and
-  // outputModes() = m_, so mode j's q, q̇ and force are at j, m_ + j and f_(·, j).
+  // The slow modes by column: column c is mode slow_[c], its q, q̇ and force at c,
+  // ms_ + c and f_(·, c) (the recurrence backend: every mode, column(j) = j).
   // The first sample: at rest at the start of the run, else one step from the carry.
-  for (int j = 0; j < m_; ++j) {
+  const int ms = ms_;
+  for (int c = 0; c < ms; ++c) {
+    const int j = slow_[c];
     const ModeRecurrence& r = rec_[j];
-    const Eigen::Vector2d x = st.step > 0 ? Eigen::Vector2d(r.a * st.x.col(j) + r.b0 * st.f(j) + r.b1 * f_(0, j))
+    const Eigen::Vector2d x = st.step > 0 ? Eigen::Vector2d(r.a * st.x.col(j) + r.b0 * st.f(j) + r.b1 * f_(0, c))
                                           : Eigen::Vector2d::Zero();
-    xr_.row(j) = x.transpose();
+    xr_.row(c) = x.transpose();
   }
   // Sample by sample (the chunks are row-major), every mode one step.
-  double* q = &xr_(0, 0);  // xr_ is m × 2 column-major: the q's, then the q̇'s
+  double* q = &xr_(0, 0);  // xr_ is ms × 2 column-major: the q's, then the q̇'s
   double* v = &xr_(0, 1);
   int next = out.firstRowOf(every);  // the next row asked for
   for (int i = 0;; ++i) {
     if (i == next || i + 1 == rows) {
       double* row = &out.data(i, 0);
-      for (int j = 0; j < m_; ++j) {
-        row[j] = q[j];
-        row[m_ + j] = v[j];
+      for (int c = 0; c < ms; ++c) {
+        row[c] = q[c];
+        row[ms + c] = v[c];
       }
       // The accelerations of the rows asked for, while q and q̇ are at hand.
       if (i == next) {
-        eqc_.accelerations(m_, f_.data() + static_cast<size_t>(i) * m_, q, v, row + 2 * m_);
+        eqc_.accelerations(ms, f_.data() + static_cast<size_t>(i) * ms, q, v, row + 2 * ms);
         next += every;
       }
     }
     if (i + 1 == rows) break;
-    stepModes(m_, coef_.data(), f_.data() + static_cast<size_t>(i) * m_, f_.data() + static_cast<size_t>(i + 1) * m_, q, v);
+    stepModes(ms, coef_.data(), f_.data() + static_cast<size_t>(i) * ms, f_.data() + static_cast<size_t>(i + 1) * ms, q, v);
+  }
+}
+
+void Synth::inputSpectra(const stream::Chunk& u) {
+  // Spectra of the window's input forces, zero-padded to n_.
+  for (int g = 0; g < inputs(); ++g) {
+    for (int i = 0; i < u.rows; ++i) rbuf_[i] = u.data(i, g);
+    for (int i = u.rows; i < n_; ++i) rbuf_[i] = 0.0;
+    fftw_execute_dft_r2c(fwd_, rbuf_, uspec_[g]);
   }
 }
 
 void Synth::processFft(SynthState& st, const stream::Chunk& u, stream::Chunk& out) {
   const int rows = u.rows;
   const int ni = inputs();
-  // Spectra of the window's input forces, zero-padded to n_.
-  for (int g = 0; g < ni; ++g) {
-    for (int i = 0; i < rows; ++i) rbuf_[i] = u.data(i, g);
-    for (int i = rows; i < n_; ++i) rbuf_[i] = 0.0;
-    fftw_execute_dft_r2c(fwd_, rbuf_, uspec_[g]);
-  }
+  inputSpectra(u);
   for (int j : slow_) {
     const ModeRecurrence& r = rec_[j];
     // Free response starts from x̃: x_k = A^k·x̃ + (h * f)_k within the window.

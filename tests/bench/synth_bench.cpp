@@ -7,8 +7,8 @@
 //                                         of 2 inputs per iteration, state carried;
 //                                         items = rows·modes (mode-samples)
 //   BM_SynthChannels/<backend>_6ch/...    the same plus the map to 6 load channels,
-//                                         as the hybrid runs it (FFT: fast modes in
-//                                         transfer functions)
+//                                         as the hybrid runs it (FFT, split: fast
+//                                         modes in transfer functions)
 //
 // Counters: ns_per_mode_sample (thread CPU time per mode-sample), mem_MB (heap the
 // synthesis and its output chunk hold after their first window: FFTW plans and
@@ -244,14 +244,17 @@ void BM_SynthChannels(benchmark::State& state, Backend backend) {
   // Columns of `out` the map reads: q, q̇, q̈ of every mode not in the transfer functions.
   std::vector<char> fast(m, 0);
   for (int j : synth.fastModes()) fast[j] = 1;
-  std::vector<int> cols;
+  // (mode j's q at column(j) of outputModes(), its q̇ and q̈ one and two blocks on).
+  std::vector<int> cols, coef_cols;  // in `out`, in c
   for (int part = 0; part < 3; ++part) {
     for (int j = 0; j < m; ++j) {
-      if (!fast[j]) cols.push_back(part * m + j);
+      if (fast[j]) continue;
+      cols.push_back(part * synth.outputModes() + synth.column(j));
+      coef_cols.push_back(part * m + j);
     }
   }
   const bool all_kept = static_cast<int>(cols.size()) == 3 * m;
-  const Eigen::MatrixXd c_kept_t = c(Eigen::all, cols).transpose();  // kept × channels
+  const Eigen::MatrixXd c_kept_t = c(Eigen::all, coef_cols).transpose();  // kept × channels
   taxidyn::stream::Chunk out(window, 3 * m, kDt);
   taxidyn::stream::Chunk fast_out(window, kChannels, kDt);
   taxidyn::stream::RowMatrix kept(window, all_kept ? 0 : static_cast<int>(cols.size()));
@@ -290,6 +293,7 @@ void BM_SynthChannels(benchmark::State& state, Backend backend) {
 
 BENCHMARK_CAPTURE(BM_SynthChannels, recurrence_6ch, Backend::Recurrence)->Apply(synthArgs);
 BENCHMARK_CAPTURE(BM_SynthChannels, fft_6ch, Backend::Fft)->Apply(synthArgs);
+BENCHMARK_CAPTURE(BM_SynthChannels, split_6ch, Backend::Split)->Apply(synthArgs);
 
 }  // namespace
 

@@ -50,7 +50,9 @@ class NullSink : public stream::Sink {
 }  // namespace
 
 TEST(Hybrid, WindowLengthDoesNotChangeOutput) {
-  for (const char* backend : {"recurrence", "fft"}) {
+  // Split: no mode of the reference dies out within 1024 samples, some within 40001
+  // (ω ≥ 207 rad/s), so the windows compared here split the modes differently.
+  for (const char* backend : {"recurrence", "fft", "split"}) {
     const std::string b = std::string("analysis.synth=") + backend;
     const MemorySink whole = runSets(hybrid({b, "analysis.window=40001"}));
     for (int w : {16, 1000, 4096}) {
@@ -74,9 +76,14 @@ TEST(Hybrid, FftAndRecurrenceBackendsAgreeOnA1200ModeBeam) {
     s.push_back(std::string("analysis.synth=") + b);
     return s;
   };
-  const double d = channelDiff(runSets(with("recurrence")), runSets(with("fft")), true);
+  const MemorySink rec = runSets(with("recurrence"));
+  const double d = channelDiff(rec, runSets(with("fft")), true);
   std::printf("600 elements, 8/1202: fft vs recurrence %.3e of range\n", d);
   EXPECT_LT(d, 1e-12);
+  // Split: the slow modes by the recurrence, the ~1110 fast ones in transfer functions.
+  const double ds = channelDiff(rec, runSets(with("split")), true);
+  std::printf("600 elements, 8/1202: split vs recurrence %.3e of range\n", ds);
+  EXPECT_LT(ds, 1e-12);
 }
 
 TEST(Hybrid, EqualsTheDirectTimeHistoryToDiscretizationErrorAtSecondOrder) {
@@ -116,7 +123,7 @@ TEST(Hybrid, FlatRunwayStaysStatic) {
 
 TEST(Hybrid, ContinuingFromACopiedStateIsBitIdentical) {
   for (const char* method : {"hybrid", "time-history", "iterative"}) {
-    for (const char* b : {"recurrence", "fft"}) {
+    for (const char* b : {"recurrence", "fft", "split"}) {
       const config::RunConfig cfg = taxidyn::testing::referenceConfig(
           hybrid({std::string("analysis.method=") + method, std::string("analysis.synth=") + b, "analysis.window=1000"}));
       const run::Model model = run::buildModel(cfg);
@@ -137,7 +144,7 @@ TEST(Hybrid, ContinuingFromACopiedStateIsBitIdentical) {
 TEST(Hybrid, SteadyStateLoopDoesNotAllocate) {
   // The hybrid runs its decoupling estimate (a second time history) beside it.
   for (const char* method : {"hybrid", "time-history", "iterative"}) {
-    for (const char* b : {"recurrence", "fft"}) {
+    for (const char* b : {"recurrence", "fft", "split"}) {
       const config::RunConfig cfg = taxidyn::testing::referenceConfig(
           hybrid({std::string("analysis.method=") + method, std::string("analysis.synth=") + b, "analysis.window=1024"}));
       const run::Model model = run::buildModel(cfg);
@@ -213,6 +220,10 @@ TEST(Hybrid, WindowDefaultsByBackendAndAnExplicitOneIsKept) {
   EXPECT_EQ(window({}), std::make_pair(128, synth::Backend::Recurrence));
   EXPECT_EQ(window({"analysis.synth=fft"}), std::make_pair(1024, synth::Backend::Fft));
   EXPECT_EQ(window({"analysis.synth=fft", "analysis.window=300"}).first, 300);
+  EXPECT_EQ(window({"analysis.synth=split"}), std::make_pair(1024, synth::Backend::Split));
+  // Auto on a fine model: ~1110 of its 1202 modes die out within 1024 samples, so the
+  // split path is the cheapest (its transforms cost less than stepping them).
+  EXPECT_EQ(window({"structure.elements=600", "analysis.fd_modes=1202"}), std::make_pair(1024, synth::Backend::Split));
   EXPECT_EQ(window({"analysis.method=time-history"}).first, 128);
 }
 

@@ -170,7 +170,7 @@ TEST(Synth, FftAgreesWithRecurrence) {
 }
 
 TEST(Synth, WindowLengthDoesNotChangeOutput) {
-  for (Backend be : {Backend::Recurrence, Backend::Fft}) {
+  for (Backend be : {Backend::Recurrence, Backend::Fft, Backend::Split}) {
     const auto whole = synthesize(testModes(be, 5000), 5000);
     for (int window : {16, 1000, 4096}) {
       EXPECT_LT(maxRelColumnDiff(whole, synthesize(testModes(be, window), 5000), testModes(be, 16).omega), 1e-12)
@@ -180,7 +180,7 @@ TEST(Synth, WindowLengthDoesNotChangeOutput) {
 }
 
 TEST(Synth, ContinuingFromACopiedStateIsBitIdentical) {
-  for (Backend be : {Backend::Recurrence, Backend::Fft}) {
+  for (Backend be : {Backend::Recurrence, Backend::Fft, Backend::Split}) {
     const synth::SynthParams p = testModes(be, 64);
     synth::Synth s(p);
     synth::SynthState st = s.initialState();
@@ -194,5 +194,92 @@ TEST(Synth, ContinuingFromACopiedStateIsBitIdentical) {
     s.process(copy, u, o2);
     EXPECT_EQ(o1.data, o2.data) << synth::backendName(be);
     EXPECT_EQ(st.step, copy.step);
+  }
+}
+
+TEST(Synth, SplitIsTheRecurrenceForSlowModesAndTheFftPathForFastOnes) {
+  // With outputs, the FFT and split backends sum the modes that die out within a window
+  // into transfer functions; the split backend steps the others by the recurrence. So
+  // its slow modes' columns are the recurrence backend's bit for bit, its outputs the
+  // FFT backend's bit for bit, and slow plus fast parts equal the recurrence's response
+  // mapped to the outputs to round-off (1e-12 of each output's range).
+  const int window = 256, n = 3000;
+  auto withOutputs = [&](Backend be) {
+    synth::SynthParams p = testModes(be, window);
+    const int m = static_cast<int>(p.omega.size());
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> c(-1.0, 1.0);
+    p.out_q.resize(3, m);
+    p.out_v.resize(3, m);
+    p.out_a.resize(3, m);
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < m; ++j) {
+        // Scaled so that every mode's share of an output is of a size.
+        const double w2 = p.omega(j) * p.omega(j);
+        p.out_q(i, j) = c(rng) * w2;
+        p.out_v(i, j) = c(rng) * p.omega(j);
+        p.out_a(i, j) = c(rng);
+      }
+    }
+    return p;
+  };
+  struct Run {
+    stream::RowMatrix modal, outputs;
+    std::vector<int> fast;
+    std::vector<int> column;
+  };
+  auto run = [&](const synth::SynthParams& p) {
+    synth::Synth s(p);
+    Run r;
+    r.fast = s.fastModes();
+    for (int j = 0; j < s.modes(); ++j) r.column.push_back(s.column(j));
+    synth::SynthState st = s.initialState();
+    std::mt19937 rng(11);
+    std::normal_distribution<double> g;
+    r.modal.setZero(n, 3 * s.outputModes());
+    r.outputs.setZero(n, 3);
+    stream::Chunk u(window, 2, p.dt), out(window, 3 * s.modes(), p.dt), y(window, 3, p.dt);
+    while (st.step < n) {
+      const int rows = static_cast<int>(std::min<long>(window, n - st.step));
+      u.rows = rows;
+      for (int i = 0; i < rows; ++i) {
+        for (int k = 0; k < 2; ++k) u.data(i, k) = st.step + i == 0 ? 0.0 : 1e4 * g(rng);
+      }
+      const long first = st.step;
+      s.process(st, u, out, &y);
+      r.modal.middleRows(first, rows) = out.data.topRows(rows).leftCols(3 * s.outputModes());
+      if (!r.fast.empty()) r.outputs.middleRows(first, rows) = y.data.topRows(rows);
+    }
+    return r;
+  };
+  const synth::SynthParams ps = withOutputs(Backend::Split);
+  const Run split = run(ps), fft = run(withOutputs(Backend::Fft)), rec = run(withOutputs(Backend::Recurrence));
+  const int m = static_cast<int>(ps.omega.size());
+  ASSERT_EQ(split.fast, fft.fast);
+  ASSERT_EQ(split.fast, (std::vector<int>{7, 8}));  // ω = 2e5, 2e6: |λ|^256 ≤ 1e-18
+  EXPECT_TRUE(rec.fast.empty());
+  const int ms = m - static_cast<int>(split.fast.size());
+  EXPECT_EQ(split.outputs, fft.outputs);
+  for (int j = 0; j < m; ++j) {
+    const int c = split.column[j];
+    if (c < 0) continue;
+    for (int part = 0; part < 3; ++part) {
+      EXPECT_EQ(split.modal.col(part * ms + c), rec.modal.col(part * m + j)) << "mode " << j << " part " << part;
+    }
+  }
+  // The whole outputs: slow modes mapped plus the transfer functions' part, against
+  // every mode of the recurrence mapped.
+  for (int i = 0; i < 3; ++i) {
+    Eigen::VectorXd all = Eigen::VectorXd::Zero(n), parts = split.outputs.col(i);
+    for (int j = 0; j < m; ++j) {
+      all += ps.out_q(i, j) * rec.modal.col(j) + ps.out_v(i, j) * rec.modal.col(m + j) +
+             ps.out_a(i, j) * rec.modal.col(2 * m + j);
+      const int c = split.column[j];
+      if (c >= 0)
+        parts += ps.out_q(i, j) * split.modal.col(c) + ps.out_v(i, j) * split.modal.col(ms + c) +
+                 ps.out_a(i, j) * split.modal.col(2 * ms + c);
+    }
+    const double range = all.maxCoeff() - all.minCoeff();
+    EXPECT_LT((all - parts).cwiseAbs().maxCoeff(), 1e-12 * range) << "output " << i;
   }
 }

@@ -29,7 +29,7 @@ enum class Integrator { Rk4, Dopri5 };  // "rk4", "dopri5"
 const char* integratorName(Integrator i);
 
 // Backend of the hybrid's synthesis; Auto picks the faster for the model at hand.
-enum class SynthChoice { Auto, Fft, Recurrence };  // "auto", "fft", "recurrence"
+enum class SynthChoice { Auto, Fft, Recurrence, Split };  // "auto", "fft", "recurrence", "split"
 const char* synthChoiceName(SynthChoice s);
 
 struct AnalysisParams {

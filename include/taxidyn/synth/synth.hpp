@@ -14,8 +14,13 @@
 
 namespace taxidyn::synth {
 
-enum class Backend { Recurrence, Fft };
-const char* backendName(Backend b);  // "recurrence" / "fft"
+// Recurrence: every mode by its exact recurrence. Fft: every mode by FFT convolution of
+// the window (the source's frequency-domain synthesis), the modes that decay within a
+// window summed into transfer functions to the outputs. Split: those transfer functions
+// too, the other (slow) modes by the recurrence: the same discrete system as either,
+// at the recurrence's cost per slow mode (a per-mode FFT costs ~10 times more).
+enum class Backend { Recurrence, Fft, Split };
+const char* backendName(Backend b);  // "recurrence" / "fft" / "split"
 
 // The linear modes and how the inputs drive them.
 struct SynthParams {
@@ -27,7 +32,7 @@ struct SynthParams {
   int window = 0;                 // samples per window, ≥ 1
   Backend backend = Backend::Recurrence;
   // Optional linear outputs y = Cq·q + Cv·q̇ + Ca·q̈ (outputs × modes). Given them, the
-  // FFT backend sums the modes that decay within a window into transfer functions
+  // FFT and split backends sum the modes that decay within a window into transfer functions
   // from the inputs to the outputs: their cost per sample does not depend on their
   // number. Their response into the next window is carried as an overlap tail.
   Eigen::MatrixXd out_q, out_v, out_a;
@@ -63,7 +68,7 @@ class Synth {
   int inputs() const { return static_cast<int>(p_.participation.cols()); }
   SynthState initialState() const;  // at rest at sample 0
   const std::vector<ModeRecurrence>& recurrences() const { return rec_; }
-  // Modes summed into the transfer functions (FFT backend with outputs); they have no
+  // Modes summed into the transfer functions (FFT or split backend with outputs); they have no
   // columns in `out` and their part of the outputs goes to `outputs`.
   const std::vector<int>& fastModes() const { return fast_; }
   // The modes carried as modal outputs (all but the fast ones), and the column of mode
@@ -83,7 +88,9 @@ class Synth {
 
  private:
   void modalForces(const stream::Chunk& u);
+  // The slow modes by their recurrence (every mode of the recurrence backend).
   void processRecurrence(SynthState& st, int rows, stream::Chunk& out, int every);
+  void inputSpectra(const stream::Chunk& u);  // uspec_ of the window's inputs
   void processFft(SynthState& st, const stream::Chunk& u, stream::Chunk& out);
   void processFast(SynthState& st, int rows, stream::Chunk& outputs);
   void impulseSpectrum(int j, int comp);  // of q (comp 0) or q̇ (1) into cbuf_, ÷ n_
@@ -96,11 +103,12 @@ class Synth {
   ModalCoefficients eq_;          // the modal equation's coefficients
   ModalCoefficients eqc_;         // the same of the slow modes, by column
   stream::RowMatrix f_;           // window × outputModes(): the slow modes' forces this window
-  Eigen::MatrixXd xr_;            // modes × 2: the recurrence's running state (q, q̇)
-  std::vector<double> coef_;      // 8 × modes: A00 A01 A10 A11 B0q B0v B1q B1v, by kind
+  Eigen::MatrixXd xr_;            // slow modes × 2: the recurrence's running state (q, q̇)
+  std::vector<double> coef_;      // 8 × slow modes by column: A00 A01 A10 A11 B0q B0v B1q B1v, by kind
   std::vector<double> pf_;        // modes × inputs, row-major participation
   std::vector<double> pc_;        // inputs × slow modes by column, row-major participation
-  // FFT backend: size n_ ≥ 2·window, spectra of the truncated impulse responses.
+  // FFT and split backends: size n_ ≥ 2·window, spectra of the truncated impulse
+  // responses (FFT: of the slow modes too).
   int n_ = 0;
   int nc_ = 0;                    // n_/2 + 1 complex bins
   fftw_plan fwd_ = nullptr, inv_ = nullptr;
