@@ -111,6 +111,9 @@ taxidyn_stage(statics taxidyn_structure taxidyn_gear)
 taxidyn_stage(timehist taxidyn_statics taxidyn_structure taxidyn_gear taxidyn_runway)
 taxidyn_stage(stream taxidyn_common taxidyn_zlib taxidyn_fftw3)  # zlib: gzip output; FFTW: the Welch PSD
 taxidyn_stage(synth taxidyn_stream taxidyn_fftw3)
+# The recurrence's step works on four-double vectors, inlined within the file: none
+# crosses a call boundary, so GCC's note on their ABI without AVX (-Wpsabi) does not apply.
+set_source_files_properties(engine/synth/synth.cpp PROPERTIES COMPILE_OPTIONS "-Wno-psabi")
 # The higher modes' recurrence kernel is built for AVX2 and the baseline (same bits).
 set_source_files_properties(engine/synth/higher_modes.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 # Readers of the FE solvers' files (CalculiX, Nastran) and of the neutral modal format.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace taxidyn::synth {
@@ -16,6 +17,9 @@ const char* backendName(Backend b) {
 }
 
 namespace {
+
+// The recurrence's step runs over blocks of kLanes modes, kStepCoefficients per mode.
+constexpr int kLanes = 4, kStepCoefficients = 11;
 
 // Smallest 5-smooth integer ≥ n (as fast for FFTW as a power of two).
 int smoothSize(int n) {
@@ -157,7 +161,8 @@ void Synth::compactSlowModes() {
   col_.assign(m_, -1);
   for (size_t c = 0; c < slow_.size(); ++c) col_[slow_[c]] = static_cast<int>(c);
   ms_ = static_cast<int>(slow_.size());
-  f_.setZero(p_.window, ms_);
+  // The FFT path keeps the window's modal forces; the recurrence needs two samples'.
+  f_.setZero(p_.backend == Backend::Fft ? p_.window : 2, ms_);
   // The slow modes' participation (input-major) and equation coefficients in column
   // order, for loops that run over contiguous columns.
   const int ni = inputs();
@@ -171,13 +176,19 @@ void Synth::compactSlowModes() {
     mass(c) = p_.gen_mass(j);
   }
   eqc_ = ModalCoefficients(w, z, mass);
-  // Their recurrences' coefficients by kind, by column (the recurrence's step).
+  // The step's kernel: the recurrences' coefficients and the modal equation's, then the
+  // participation, in blocks of kLanes columns (zero past the last column).
   xr_.setZero(ms_, 2);
-  coef_.assign(8 * static_cast<size_t>(ms_), 0.0);
+  const int nb = (ms_ + kLanes - 1) / kLanes;
+  coef_.assign(static_cast<size_t>(nb) * kStepCoefficients * kLanes, 0.0);
+  pb_.assign(static_cast<size_t>(nb) * ni * kLanes, 0.0);
   for (int c = 0; c < ms_; ++c) {
     const ModeRecurrence& r = rec_[slow_[c]];
-    const double v[8] = {r.a(0, 0), r.a(0, 1), r.a(1, 0), r.a(1, 1), r.b0(0), r.b0(1), r.b1(0), r.b1(1)};
-    for (int q = 0; q < 8; ++q) coef_[q * ms_ + c] = v[q];
+    const double v[kStepCoefficients] = {r.a(0, 0), r.a(0, 1), r.a(1, 0), r.a(1, 1), r.b0(0), r.b0(1),
+                                         r.b1(0),   r.b1(1),   eqc_.minv(c), eqc_.c(c), eqc_.k(c)};
+    const size_t b = static_cast<size_t>(c / kLanes), l = static_cast<size_t>(c % kLanes);
+    for (int k = 0; k < kStepCoefficients; ++k) coef_[(b * kStepCoefficients + k) * kLanes + l] = v[k];
+    for (int g = 0; g < ni; ++g) pb_[(b * ni + g) * kLanes + l] = pc_[static_cast<size_t>(g) * ms_ + c];
   }
 }
 
@@ -197,36 +208,42 @@ SynthState Synth::initialState() const {
   return st;
 }
 
-void Synth::modalForces(const stream::Chunk& u) {
-  const int ni = inputs(), ms = ms_;
-  // f = Σ_g p_g·u_g for every slow mode, summed in input order from 0 (the same bits as
-  // a dot product per mode), over contiguous columns.
-  for (int i = 0; i < u.rows; ++i) {
-    const double* ui = &u.data(i, 0);
-    double* __restrict fi = f_.data() + static_cast<size_t>(i) * ms;
-    for (int c = 0; c < ms; ++c) fi[c] = 0.0;
-    for (int g = 0; g < ni; ++g) {
-      const double* __restrict pg = pc_.data() + static_cast<size_t>(g) * ms;
-      const double ug = ui[g];
-      for (int c = 0; c < ms; ++c) fi[c] += pg[c] * ug;
-    }
+namespace {
+
+// f = Σ_g p_g·u_g for ms slow modes (p: inputs × ms, input-major), summed in input order
+// from 0 (the same bits as a dot product per mode), over contiguous columns.
+void forcesOfSample(int ni, int ms, const double* __restrict p, const double* __restrict u, double* __restrict f) {
+  for (int c = 0; c < ms; ++c) f[c] = 0.0;
+  for (int g = 0; g < ni; ++g) {
+    const double* __restrict pg = p + static_cast<size_t>(g) * ms;
+    const double ug = u[g];
+    for (int c = 0; c < ms; ++c) f[c] += pg[c] * ug;
   }
+}
+
+}  // namespace
+
+void Synth::modalForces(const stream::Chunk& u) {
+  for (int i = 0; i < u.rows; ++i)
+    forcesOfSample(inputs(), ms_, pc_.data(), &u.data(i, 0), f_.data() + static_cast<size_t>(i) * ms_);
 }
 
 void Synth::process(SynthState& st, const stream::Chunk& u, stream::Chunk& out,
                     stream::Chunk* outputs, int every) {
   const int rows = u.rows;
-  if (out.columns() < 3 * ms_ || out.capacity() < rows || rows > f_.rows())
+  if (out.columns() < 3 * ms_ || out.capacity() < rows || rows > p_.window)
     throw std::invalid_argument("Synth::process: the output chunk does not fit the window");
   out.first_step = st.step;
   out.rows = rows;
-  modalForces(u);
+  const double* last_f;  // the slow modes' forces at the window's last sample
   if (p_.backend == Backend::Fft) {
+    modalForces(u);
     processFft(st, u, out);
     if (!fast_.empty()) processFast(st, rows, *outputs);
     accelerations(rows, every, out);
+    last_f = f_.data() + static_cast<size_t>(rows - 1) * ms_;
   } else {
-    processRecurrence(st, rows, out, every);  // the accelerations with the rows
+    last_f = processRecurrence(st, u, out, every);  // the accelerations with the rows
     if (!fast_.empty()) {
       inputSpectra(u);
       processFast(st, rows, *outputs);
@@ -236,65 +253,132 @@ void Synth::process(SynthState& st, const stream::Chunk& u, stream::Chunk& out,
   for (int j : slow_) {
     st.x(0, j) = out.data(rows - 1, col_[j]);
     st.x(1, j) = out.data(rows - 1, ms_ + col_[j]);
-    st.f(j) = f_(rows - 1, col_[j]);
+    st.f(j) = last_f[col_[j]];
   }
   st.step += rows;
 }
 
 namespace {
 
-// Every mode one step of its exact first-order-hold recurrence: [q v] ← A·[q v] + B0·f0
-// + B1·f1, coefficients c by kind (A00 A01 A10 A11 B0q B0v B1q B1v, m each). Each mode's
-// arithmetic is the same in every lane (no FMA is contracted without -mfma), so the
-// AVX2 clone and the baseline give the same bits.
+// Four modes' doubles (GCC vector extensions: AVX on the AVX2 clone, two SSE2 halves on
+// the baseline; the same IEEE operations lane by lane).
+using V4 = double __attribute__((vector_size(4 * sizeof(double))));
+[[gnu::always_inline]] inline V4 load4(const double* p) {
+  V4 x;
+  std::memcpy(&x, p, sizeof x);
+  return x;
+}
+[[gnu::always_inline]] inline void store4(double* p, V4 x) { std::memcpy(p, &x, sizeof x); }
+
+// Every mode one step of its exact first-order-hold recurrence, [q v] ← A·[q v] + B0·f0
+// + B1·f1, in one pass with what goes with it: the forces f1 of the new sample from its
+// ni inputs u (summed in input order from 0, the bits of forcesOfSample), stored for the
+// next step; with a row, the new q, q̇ and q̈ (the modal equation under f1) written to it
+// too. Coefficients and participation in blocks of kLanes modes (kStepCoefficients per
+// mode, then ni), so that one pointer reaches them all. Without FMA contraction (none
+// without -mfma) the AVX2 clone and the baseline give the same bits.
+template <bool Row>
+[[gnu::always_inline]] inline void stepBody(int ni, int m, const double* __restrict c, const double* __restrict p,
+                                            const double* __restrict u, const double* __restrict f0,
+                                            double* __restrict f1, double* __restrict q, double* __restrict v,
+                                            double* __restrict row) {
+  constexpr int L = kLanes;
+  const int nb = (m + L - 1) / L, full = m / L;
+  for (int b = 0; b < full; ++b) {
+    const double* cb = c + static_cast<size_t>(b) * kStepCoefficients * L;
+    const double* pb = p + static_cast<size_t>(b) * ni * L;
+    const int j = b * L;
+    V4 f = {0.0, 0.0, 0.0, 0.0};
+    for (int g = 0; g < ni; ++g) f += load4(pb + g * L) * u[g];
+    store4(f1 + j, f);
+    const V4 x0 = load4(q + j), x1 = load4(v + j), g0 = load4(f0 + j);
+    const V4 qn = load4(cb) * x0 + load4(cb + L) * x1 + load4(cb + 4 * L) * g0 + load4(cb + 6 * L) * f;
+    const V4 vn = load4(cb + 2 * L) * x0 + load4(cb + 3 * L) * x1 + load4(cb + 5 * L) * g0 + load4(cb + 7 * L) * f;
+    store4(q + j, qn);
+    store4(v + j, vn);
+    if (Row) {
+      store4(row + j, qn);
+      store4(row + m + j, vn);
+      V4 a;
+      ModalCoefficients::acceleration(a, load4(cb + 8 * L), load4(cb + 9 * L), load4(cb + 10 * L), f, qn, vn);
+      store4(row + 2 * m + j, a);
+    }
+  }
+  // The last, partial block lane by lane (the same operations).
+  for (int j = full * L; j < m; ++j) {
+    const double* cb = c + static_cast<size_t>(nb - 1) * kStepCoefficients * L + (j - full * L);
+    const double* pb = p + static_cast<size_t>(nb - 1) * ni * L + (j - full * L);
+    double f = 0.0;
+    for (int g = 0; g < ni; ++g) f += pb[g * L] * u[g];
+    f1[j] = f;
+    const double x0 = q[j], x1 = v[j];
+    const double qn = cb[0] * x0 + cb[L] * x1 + cb[4 * L] * f0[j] + cb[6 * L] * f;
+    const double vn = cb[2 * L] * x0 + cb[3 * L] * x1 + cb[5 * L] * f0[j] + cb[7 * L] * f;
+    q[j] = qn;
+    v[j] = vn;
+    if (Row) {
+      row[j] = qn;
+      row[m + j] = vn;
+      ModalCoefficients::acceleration(row[2 * m + j], cb[8 * L], cb[9 * L], cb[10 * L], f, qn, vn);
+    }
+  }
+}
+
 #if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
 __attribute__((target_clones("avx2", "default")))
 #endif
-void stepModes(int m, const double* __restrict c, const double* __restrict f0,
-               const double* __restrict f1, double* __restrict q, double* __restrict v) {
-  const double *a00 = c, *a01 = c + m, *a10 = c + 2 * m, *a11 = c + 3 * m;
-  const double *b0q = c + 4 * m, *b0v = c + 5 * m, *b1q = c + 6 * m, *b1v = c + 7 * m;
-  for (int j = 0; j < m; ++j) {
-    const double x0 = q[j], x1 = v[j];
-    q[j] = a00[j] * x0 + a01[j] * x1 + b0q[j] * f0[j] + b1q[j] * f1[j];
-    v[j] = a10[j] * x0 + a11[j] * x1 + b0v[j] * f0[j] + b1v[j] * f1[j];
+void stepModes(int ni, int m, const double* __restrict c, const double* __restrict p, const double* __restrict u,
+               const double* __restrict f0, double* __restrict f1, double* __restrict q, double* __restrict v,
+               double* __restrict row) {
+  if (row) {
+    stepBody<true>(ni, m, c, p, u, f0, f1, q, v, row);
+  } else {
+    stepBody<false>(ni, m, c, p, u, f0, f1, q, v, row);
   }
 }
 
 }  // namespace
 
-void Synth::processRecurrence(SynthState& st, int rows, stream::Chunk& out, int every) {
-  // The slow modes by column: column c is mode slow_[c], its q, q̇ and force at c,
-  // ms_ + c and f_(·, c) (the recurrence backend: every mode, column(j) = j).
+const double* Synth::processRecurrence(SynthState& st, const stream::Chunk& u, stream::Chunk& out, int every) {
+  // The slow modes by column: column c is mode slow_[c], its q, q̇ at c, ms_ + c (the
+  // recurrence backend: every mode, column(j) = j). Sample by sample (the chunks are
+  // row-major): the modes' forces at the next sample, then every mode one step, the
+  // row written with it if asked for; the forces of two samples at a time.
+  const int ms = ms_, ni = inputs(), rows = u.rows;
+  double* f0 = f_.data();
+  double* f1 = f_.data() + ms;
+  forcesOfSample(ni, ms, pc_.data(), &u.data(0, 0), f0);
   // The first sample: at rest at the start of the run, else one step from the carry.
-  const int ms = ms_;
   for (int c = 0; c < ms; ++c) {
     const int j = slow_[c];
     const ModeRecurrence& r = rec_[j];
-    const Eigen::Vector2d x = st.step > 0 ? Eigen::Vector2d(r.a * st.x.col(j) + r.b0 * st.f(j) + r.b1 * f_(0, c))
+    const Eigen::Vector2d x = st.step > 0 ? Eigen::Vector2d(r.a * st.x.col(j) + r.b0 * st.f(j) + r.b1 * f0[c])
                                           : Eigen::Vector2d::Zero();
     xr_.row(c) = x.transpose();
   }
-  // Sample by sample (the chunks are row-major), every mode one step.
   double* q = &xr_(0, 0);  // xr_ is ms × 2 column-major: the q's, then the q̇'s
   double* v = &xr_(0, 1);
   int next = out.firstRowOf(every);  // the next row asked for
-  for (int i = 0;; ++i) {
-    if (i == next || i + 1 == rows) {
-      double* row = &out.data(i, 0);
-      for (int c = 0; c < ms; ++c) {
-        row[c] = q[c];
-        row[ms + c] = v[c];
-      }
-      // The accelerations of the rows asked for, while q and q̇ are at hand.
-      if (i == next) {
-        eqc_.accelerations(ms, f_.data() + static_cast<size_t>(i) * ms, q, v, row + 2 * ms);
-        next += every;
-      }
+  if (next == 0 || rows == 1) {
+    double* row = &out.data(0, 0);
+    for (int c = 0; c < ms; ++c) {
+      row[c] = q[c];
+      row[ms + c] = v[c];
     }
-    if (i + 1 == rows) break;
-    stepModes(ms, coef_.data(), f_.data() + static_cast<size_t>(i) * ms, f_.data() + static_cast<size_t>(i + 1) * ms, q, v);
+    if (next == 0) {
+      eqc_.accelerations(ms, f0, q, v, row + 2 * ms);
+      next += every;
+    }
   }
+  for (int i = 1; i < rows; ++i) {
+    // The rows asked for get q̈ too; the last row (the carry) only needs q and q̇, which
+    // the step's row gives with them.
+    const bool asked = i == next, write = asked || i + 1 == rows;
+    stepModes(ni, ms, coef_.data(), pb_.data(), &u.data(i, 0), f0, f1, q, v, write ? &out.data(i, 0) : nullptr);
+    if (asked) next += every;
+    std::swap(f0, f1);
+  }
+  return f0;
 }
 
 void Synth::inputSpectra(const stream::Chunk& u) {

@@ -13,8 +13,20 @@ struct ModalCoefficients {
   ModalCoefficients() = default;
   ModalCoefficients(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta, const Eigen::VectorXd& gen_mass)
       : c(2.0 * zeta.cwiseProduct(omega)), k(omega.cwiseProduct(omega)), minv(gen_mass.cwiseInverse()) {}
-  // q̈ of mode j under the modal force f at displacement q and velocity qd.
-  double acceleration(int j, double f, double q, double qd) const { return minv(j) * f - c(j) * qd - k(j) * q; }
+  // q̈ of a mode of coefficients minv, c, k under the modal force f at displacement q and
+  // velocity qd, into qdd (for kernels that keep the coefficients in their own arrays).
+  // T: double, or a vector of them (the synthesis's kernel: GCC vector extensions; by
+  // reference, so that no vector crosses a call by value).
+  template <class T>
+  static void acceleration(T& qdd, const T& minv, const T& c, const T& k, const T& f, const T& q, const T& qd) {
+    qdd = minv * f - c * qd - k * q;
+  }
+  // q̈ of mode j.
+  double acceleration(int j, double f, double q, double qd) const {
+    double qdd;
+    acceleration(qdd, minv(j), c(j), k(j), f, q, qd);
+    return qdd;
+  }
   // The same for modes 0..n−1 at once (contiguous arrays; vectorizes).
   void accelerations(int n, const double* __restrict f, const double* __restrict q, const double* __restrict qd,
                      double* __restrict qdd) const {

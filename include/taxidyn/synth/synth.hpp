@@ -88,8 +88,9 @@ class Synth {
 
  private:
   void modalForces(const stream::Chunk& u);
-  // The slow modes by their recurrence (every mode of the recurrence backend).
-  void processRecurrence(SynthState& st, int rows, stream::Chunk& out, int every);
+  // The slow modes by their recurrence (every mode of the recurrence backend); returns
+  // their forces at the window's last sample.
+  const double* processRecurrence(SynthState& st, const stream::Chunk& u, stream::Chunk& out, int every);
   void inputSpectra(const stream::Chunk& u);  // uspec_ of the window's inputs
   void processFft(SynthState& st, const stream::Chunk& u, stream::Chunk& out);
   void processFast(SynthState& st, int rows, stream::Chunk& outputs);
@@ -102,9 +103,11 @@ class Synth {
   std::vector<ModeRecurrence> rec_;
   ModalCoefficients eq_;          // the modal equation's coefficients
   ModalCoefficients eqc_;         // the same of the slow modes, by column
-  stream::RowMatrix f_;           // window × outputModes(): the slow modes' forces this window
+  stream::RowMatrix f_;           // the slow modes' forces: FFT: window × outputModes(); else 2 samples
   Eigen::MatrixXd xr_;            // slow modes × 2: the recurrence's running state (q, q̇)
-  std::vector<double> coef_;      // 8 × slow modes by column: A00 A01 A10 A11 B0q B0v B1q B1v, by kind
+  // The recurrence's step over the slow modes, in blocks of 4 columns: per block A00 A01
+  // A10 A11 B0q B0v B1q B1v 1/M 2ζω ω² (4 each), and the participation (4 per input).
+  std::vector<double> coef_, pb_;
   std::vector<double> pf_;        // modes × inputs, row-major participation
   std::vector<double> pc_;        // inputs × slow modes by column, row-major participation
   // FFT and split backends: size n_ ≥ 2·window, spectra of the truncated impulse
