@@ -345,6 +345,7 @@ const double* Synth::processRecurrence(SynthState& st, const stream::Chunk& u, s
   // row-major): the modes' forces at the next sample, then every mode one step, the
   // row written with it if asked for; the forces of two samples at a time.
   const int ms = ms_, ni = inputs(), rows = u.rows;
+  if (ms == 0) return nullptr;  // every mode in the transfer functions: nothing to step
   double* f0 = f_.data();
   double* f1 = f_.data() + ms;
   forcesOfSample(ni, ms, pc_.data(), &u.data(0, 0), f0);
@@ -356,8 +357,8 @@ const double* Synth::processRecurrence(SynthState& st, const stream::Chunk& u, s
                                           : Eigen::Vector2d::Zero();
     xr_.row(c) = x.transpose();
   }
-  double* q = &xr_(0, 0);  // xr_ is ms × 2 column-major: the q's, then the q̇'s
-  double* v = &xr_(0, 1);
+  double* q = xr_.data();  // xr_ is ms × 2 column-major: the q's, then the q̇'s
+  double* v = q + ms;
   int next = out.firstRowOf(every);  // the next row asked for
   if (next == 0 || rows == 1) {
     double* row = &out.data(0, 0);

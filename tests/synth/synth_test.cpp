@@ -283,3 +283,44 @@ TEST(Synth, SplitIsTheRecurrenceForSlowModesAndTheFftPathForFastOnes) {
     EXPECT_LT((all - parts).cwiseAbs().maxCoeff(), 1e-12 * range) << "output " << i;
   }
 }
+
+TEST(Synth, SplitWithEveryModeFastIsTheFftPath) {
+  // Only modes that die out within the window (ω = 2e5, 2e6 at 256 samples): the split
+  // path has nothing to step, and its outputs are the FFT path's bit for bit.
+  const int window = 256, n = 1000;
+  auto params = [&](Backend be) {
+    synth::SynthParams p = testModes(be, window);
+    const std::vector<int> keep{7, 8};
+    p.omega = p.omega(keep).eval();
+    p.zeta = p.zeta(keep).eval();
+    p.gen_mass = p.gen_mass(keep).eval();
+    p.participation = p.participation(keep, Eigen::all).eval();
+    p.out_q = Eigen::MatrixXd::Ones(2, 2);
+    p.out_v = Eigen::MatrixXd::Constant(2, 2, 1e-3);
+    p.out_a = Eigen::MatrixXd::Constant(2, 2, 1e-6);
+    return p;
+  };
+  auto run = [&](Backend be) {
+    synth::Synth s(params(be));
+    EXPECT_EQ(s.outputModes(), 0) << synth::backendName(be);
+    synth::SynthState st = s.initialState();
+    stream::Chunk u(window, 2, 0.00025), out(window, 0, 0.00025), y(window, 2, 0.00025);
+    stream::RowMatrix all(n, 2);
+    std::mt19937 rng(3);
+    std::normal_distribution<double> g;
+    while (st.step < n) {
+      const int rows = static_cast<int>(std::min<long>(window, n - st.step));
+      u.rows = rows;
+      for (int i = 0; i < rows; ++i) {
+        for (int k = 0; k < 2; ++k) u.data(i, k) = st.step + i == 0 ? 0.0 : 1e4 * g(rng);
+      }
+      const long first = st.step;
+      s.process(st, u, out, &y);
+      all.middleRows(first, rows) = y.data.topRows(rows);
+    }
+    return all;
+  };
+  const stream::RowMatrix split = run(Backend::Split), fft = run(Backend::Fft);
+  EXPECT_EQ(split, fft);
+  EXPECT_GT(split.cwiseAbs().maxCoeff(), 0.0);
+}
