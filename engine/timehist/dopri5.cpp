@@ -4,7 +4,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include <spdlog/spdlog.h>
+
 #include "taxidyn/common/error.hpp"
+#include "taxidyn/common/format.hpp"
 #include "taxidyn/timehist/time_history.hpp"
 
 namespace taxidyn::timehist {
@@ -102,24 +105,53 @@ void TimeHistory::refineEvents(size_t first, double t, double h) {
   }
 }
 
+bool TimeHistory::replayedStep(double t, double tb, double& h, bool& on_break) {
+  const double eps = 1e-9 * dt_;
+  const std::vector<RecordedStep>& r = replay_->steps;
+  // Past the recorded steps that end at t (or before).
+  while (replay_next_ < r.size() && r[replay_next_].t0 + r[replay_next_].h <= t + eps) ++replay_next_;
+  if (replay_next_ == r.size() || r[replay_next_].t0 > t + eps) return false;
+  const RecordedStep& s = r[replay_next_];
+  // Its length where it starts here (the same bits as the recorded pass's); else to its end.
+  h = std::abs(s.t0 - t) <= eps ? s.h : (s.t0 + s.h) - t;
+  // Cut by what the recorded pass did not end on: a breakpoint (another runway), the
+  // window's end with an input (the shadow replays a plain time history's steps). A
+  // recorded step that ends there already keeps its length.
+  if (t + h > tb + eps) h = tb - t;
+  if (input_ && t + h > window_end_ + eps) h = window_end_ - t;
+  on_break = t + h >= tb - eps;  // as the error control has it, from the same t, h and tb
+  return h > 0.0;
+}
+
 void TimeHistory::dopriStep(TimeHistoryState& st) {
   const double t = st.t0 + st.h;
   st.x0 = st.x;  // the new step starts where the last ended
   // End on the next breakpoint (so no step straddles a kink); pieces from the interior.
   const double tb = nextBreakTime(t + 1e-9 * dt_);
-  const double h_try = std::min(st.h_next, ip_.max_step);
+  double h_try = std::min(st.h_next, ip_.max_step);
   double h = h_try;
   bool on_break = false, on_end = false;
-  if (t + h >= tb - 1e-9 * dt_) {
-    h = tb - t;
-    on_break = true;
+  bool replay = replay_ && !replay_off_;
+  if (replay && !replayedStep(t, tb, h, on_break)) {
+    spdlog::debug("time history: t = {}: no recorded step covers it; the rest of the window takes adaptive steps",
+                  shortest(t));
+    replay = false;
+    replay_off_ = true;
+    ++fallbacks_;
+    h = h_try;
   }
-  if (input_ && window_end_ < tb - 1e-9 * dt_ && t + h >= window_end_ - 1e-9 * dt_) {
-    // With an attachment input the step ends with the window (the input is known up to
-    // there); the dynamics do not change there, so the step size goes on.
-    h = window_end_ - t;
-    on_break = false;
-    on_end = true;
+  if (!replay) {
+    if (t + h >= tb - 1e-9 * dt_) {
+      h = tb - t;
+      on_break = true;
+    }
+    if (input_ && window_end_ < tb - 1e-9 * dt_ && t + h >= window_end_ - 1e-9 * dt_) {
+      // With an attachment input the step ends with the window (the input is known up to
+      // there); the dynamics do not change there, so the step size goes on.
+      h = window_end_ - t;
+      on_break = false;
+      on_end = true;
+    }
   }
   if (input_) input_->from(t);
   Eigen::MatrixXd& k = st.k;
@@ -131,8 +163,11 @@ void TimeHistory::dopriStep(TimeHistoryState& st) {
       rhs(tt, x, piece_.data(), out, nullptr);
       k.col(col) = out;
     };
-    if (!st.fsal) f(t, st.x0, 0);
     const Eigen::VectorXd& x0 = st.x0;
+    if (!st.fsal) {
+      f(t, x0, 0);  // at the accepted state: a fault here is the run's
+      st.fsal = true;  // k.col(0) is f(t, x0) on this step's pieces from here on
+    }
     // A trial step may leave the model's range (a strut through its air volume):
     // that rejects the step; only a state reached by an accepted step is a fault.
     try {
@@ -150,57 +185,77 @@ void TimeHistory::dopriStep(TimeHistoryState& st) {
     xe_.noalias() = x0 + h * (a71 * k.col(0) + a73 * k.col(2) + a74 * k.col(3) + a75 * k.col(4) +
                               a76 * k.col(5));
     f(t + h, xe_, 6);
-    } catch (const NumericalError&) {
-      if (h < 1e-6 * dt_) throw;
+    if (replay && !xe_.allFinite()) throw NumericalError(t + h, "", "the replayed step produced a non-finite state");
+    } catch (const NumericalError& e) {
+      if (replay) {
+        // The recorded step does not suit this input: the error control takes over from
+        // this step's start, as after a rejected trial.
+        spdlog::debug("time history: t = {}: the replayed step of {} faulted ({}); the rest of the window takes "
+                      "adaptive steps",
+                      shortest(t), shortest(h), e.what());
+        replay = false;
+        replay_off_ = true;
+        ++fallbacks_;
+      } else if (h < 1e-6 * dt_) {
+        throw;
+      }
       ++rejected_;
       h *= 0.2;
       on_break = on_end = false;
-      st.fsal = true;
       continue;
     }
-    err_.noalias() = h * (e1 * k.col(0) + e3 * k.col(2) + e4 * k.col(3) + e5 * k.col(4) +
-                          e6 * k.col(5) + e7 * k.col(6));
-    // Mixed error norm: relative to the state, with a small absolute floor.
-    const double rtol = ip_.tolerance, atol = 1e-3 * ip_.tolerance;
-    double sum = 0.0;
-    for (int i = 0; i < err_.size(); ++i) {
-      const double sc = atol + rtol * std::max(std::abs(x0(i)), std::abs(xe_(i)));
-      sum += (err_(i) / sc) * (err_(i) / sc);
-    }
-    const double e = std::sqrt(sum / static_cast<double>(err_.size()));
-    if (!std::isfinite(e)) {
-      throw NumericalError(t, "", "the adaptive step produced a non-finite state");
-    }
-    // Step-size control (safety 0.9, growth limited to [0.2, 5]).
-    const double fac = e > 0.0 ? std::clamp(0.9 * std::pow(e, -0.2), 0.2, 5.0) : 5.0;
-    if (e <= 1.0) {
-      // Events of the accepted step, from its start and end states, then on its dense output.
-      if (!watch_carried_) watch(t, x0, watch_a_.data());
-      watch(t + h, xe_, watch_b_.data());
-      const size_t first = events_.size();
-      detectEvents(t, t + h);
-      if (events_.size() > first) {
-        denseCoefficients(x0, xe_, k, h);  // processDopri recomputes its own after a step
-        refineEvents(first, t, h);
-        sortEvents(first);
+    double fac = 1.0;
+    if (!replay) {
+      err_.noalias() = h * (e1 * k.col(0) + e3 * k.col(2) + e4 * k.col(3) + e5 * k.col(4) +
+                            e6 * k.col(5) + e7 * k.col(6));
+      // Mixed error norm: relative to the state, with a small absolute floor.
+      const double rtol = ip_.tolerance, atol = 1e-3 * ip_.tolerance;
+      double sum = 0.0;
+      for (int i = 0; i < err_.size(); ++i) {
+        const double sc = atol + rtol * std::max(std::abs(x0(i)), std::abs(xe_(i)));
+        sum += (err_(i) / sc) * (err_(i) / sc);
       }
-      std::swap(watch_a_, watch_b_);  // this step's end is the next one's start
-      watch_carried_ = true;
-      st.t0 = t;
-      st.h = h;
-      st.x = xe_;
+      const double e = std::sqrt(sum / static_cast<double>(err_.size()));
+      if (!std::isfinite(e)) {
+        throw NumericalError(t, "", "the adaptive step produced a non-finite state");
+      }
+      // Step-size control (safety 0.9, growth limited to [0.2, 5]).
+      fac = e > 0.0 ? std::clamp(0.9 * std::pow(e, -0.2), 0.2, 5.0) : 5.0;
+      if (e > 1.0) {
+        ++rejected_;
+        h *= std::max(fac, 0.2);
+        on_break = on_end = false;
+        // st.fsal stays: k.col(0) is still f(t, x0) on this step's pieces
+        if (h < 1e-12 * dt_) throw NumericalError(t, "", "the adaptive step size fell below 1e-12·dt");
+        continue;
+      }
+    }
+    // Events of the accepted step, from its start and end states, then on its dense output.
+    if (!watch_carried_) watch(t, x0, watch_a_.data());
+    watch(t + h, xe_, watch_b_.data());
+    const size_t first = events_.size();
+    detectEvents(t, t + h);
+    if (events_.size() > first) {
+      denseCoefficients(x0, xe_, k, h);  // processDopri recomputes its own after a step
+      refineEvents(first, t, h);
+      sortEvents(first);
+    }
+    std::swap(watch_a_, watch_b_);  // this step's end is the next one's start
+    watch_carried_ = true;
+    st.t0 = t;
+    st.h = h;
+    st.x = xe_;
+    if (replay) {
+      st.h_next = replay_->steps[replay_next_].h_next;  // the recorded pass's, should it fall back
+    } else {
       st.h_next = std::min(h * fac, ip_.max_step);
       if (on_end) st.h_next = std::max(st.h_next, h_try);  // not shortened by the window's end
-      if (on_break) st.h_next = dt_;  // the dynamics change at a kink: start small again
-      st.fsal = !on_break;  // after a kink the next step's first stage uses the new piece
-      ++accepted_;
-      return;
     }
-    ++rejected_;
-    h *= std::max(fac, 0.2);
-    on_break = on_end = false;
-    st.fsal = true;  // k.col(0) is still f(t, x0) on this step's pieces
-    if (h < 1e-12 * dt_) throw NumericalError(t, "", "the adaptive step size fell below 1e-12·dt");
+    if (on_break) st.h_next = dt_;  // the dynamics change at a kink: start small again
+    st.fsal = !on_break;  // after a kink the next step's first stage uses the new piece
+    if (record_) record_->steps.push_back({t, h, st.h_next});
+    ++accepted_;
+    return;
   }
 }
 

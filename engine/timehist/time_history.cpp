@@ -95,6 +95,15 @@ void TimeHistory::process(TimeHistoryState& st, int rows, stream::Chunk& modal,
   modal.rows = gear.rows = rows;
   watch_carried_ = false;  // the state may have been restored since the last call
   if (ip_.scheme == Scheme::Dopri5) {
+    if (record_) {
+      if (record_ == replay_) throw std::invalid_argument("TimeHistory: recording steps into the record it replays");
+      record_->steps.clear();
+      // The step in progress: its dense output gives the first samples (a plain time
+      // history's last step of a window goes past the window's end).
+      if (st.h > 0.0) record_->steps.push_back({st.t0, st.h, st.h_next});
+    }
+    replay_next_ = 0;
+    replay_off_ = false;
     processDopri(st, rows, modal, gear, sel);
   } else {
     processRk4(st, rows, modal, gear);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 #include "support/run_helpers.hpp"
 #include "taxidyn/timehist/rk4.hpp"
@@ -315,4 +316,166 @@ TEST(TimeHistory, AScheduleOfOnePieceIsTheAcceleration) {
     }
     EXPECT_LE(d, 1e-9 * (hi - lo) + 1e-12) << a.names()[c - 1];
   }
+}
+
+// Replaying a recorded step sequence (recordSteps, replaySteps): the iterative hybrid's
+// passes after the first and the decoupling estimate's shadow take steps so.
+namespace {
+
+// A smooth attachment motion from rest at t_on: the same displacement at both gears,
+// amp·(1 − cos ω(t − t_on)), amplitude `amp` [length], angular frequency w [1/time].
+class SineInput : public timehist::AttachmentInput {
+ public:
+  SineInput(double amp, double w, double t_on = 0.0) : amp_(amp), w_(w), t_on_(t_on) {}
+  void from(double) override {}
+  void at(double t, double* w, double* wd) override {
+    const double u = std::max(t - t_on_, 0.0);
+    for (int g = 0; g < 2; ++g) {
+      w[g] = amp_ * (1.0 - std::cos(w_ * u));
+      wd[g] = amp_ * w_ * std::sin(w_ * u);
+    }
+  }
+
+ private:
+  double amp_, w_, t_on_;
+};
+
+// The reference's 8-mode time history, windows of 128 samples.
+struct Th {
+  run::Model m = run::buildModel(taxidyn::testing::referenceConfig());
+  structure::ModalModel modes = m.modes.truncated(8);
+  statics::StaticEquilibrium st0 =
+      statics::solveStatics(modes, m.cfg.gears, m.statics.runway_height, m.statics.lift);
+  double dt = m.cfg.analysis.dt;
+  timehist::TimeHistory make() const {
+    timehist::IntegratorParams ip;
+    ip.tolerance = timehist::kHybridTolerance;
+    return timehist::TimeHistory(modes, m.cfg.gears, st0, m.tracks, m.cfg.motion, dt, ip, m.cfg.lift);
+  }
+  stream::Chunk modal{128, 3 * 8, dt}, gear{128, 8, dt};
+};
+
+bool sameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<size_t>(a.size())) == 0;
+}
+
+bool sameState(const timehist::TimeHistoryState& a, const timehist::TimeHistoryState& b) {
+  return a.step == b.step && a.t0 == b.t0 && a.h == b.h && a.h_next == b.h_next && a.fsal == b.fsal &&
+         sameBits(a.x, b.x) && sameBits(a.x0, b.x0) && sameBits(a.k, b.k);
+}
+
+}  // namespace
+
+TEST(TimeHistory, ReplayingItsOwnStepsWithTheSameInputRepeatsAPassBitForBit) {
+  // Every window over the mat (0 … 6 s) twice from the same state: recorded, then
+  // replayed; without an input (steps straddle the windows' ends) and with one (they end
+  // there). The replay has no error estimate: the same steps give the same bits.
+  Th f;
+  for (const bool with_input : {false, true}) {
+    timehist::TimeHistory th = f.make();
+    SineInput input(0.05, 60.0);  // 0.05 in at 9.5 Hz, about the higher modes' size
+    if (with_input) th.setAttachmentInput(&input);
+    timehist::StepRecord rec;
+    timehist::TimeHistoryState st = th.initialState();
+    stream::Chunk modal2 = f.modal, gear2 = f.gear;
+    long windows = 0, steps = 0;
+    while (st.step < 24001) {
+      const timehist::TimeHistoryState start = st;
+      th.recordSteps(&rec);
+      th.replaySteps(nullptr);
+      th.process(st, 128, f.modal, f.gear);
+      const long accepted = th.acceptedSteps(), rejected = th.rejectedSteps();
+      timehist::TimeHistoryState again = start;
+      th.recordSteps(nullptr);
+      th.replaySteps(&rec);
+      th.process(again, 128, modal2, gear2);
+      ASSERT_TRUE(sameState(st, again)) << "input " << with_input << ", window at step " << start.step;
+      ASSERT_TRUE(sameBits(f.modal.data, modal2.data) && sameBits(f.gear.data, gear2.data)) << start.step;
+      EXPECT_EQ(th.rejectedSteps(), rejected) << "a replay rejects nothing";
+      steps += th.acceptedSteps() - accepted;
+      ++windows;
+      th.clearEvents();
+    }
+    EXPECT_EQ(th.replayFallbacks(), 0);
+    std::printf("input %d: %ld windows replayed bit for bit, %.2f steps per window\n", with_input, windows,
+                static_cast<double>(steps) / windows);
+    EXPECT_GT(steps, windows) << "the mat takes several steps per window";
+  }
+}
+
+TEST(TimeHistory, AReplayWithAnotherInputDiffersByTheInputOnly) {
+  // The shadow of the decoupling estimate: a plain time history's steps, replayed with
+  // an attachment input (cut at each window's end), against the same input with steps
+  // of its own. The strut forces that the input changes by dF agree to a small part of
+  // dF: the replayed steps are as good for the moved attachments. As the higher modes
+  // do, the input moves once the struts do (the nose on the mat from t = 2.41 s): the
+  // plain pass's steps before, up to 0.05 s on the flat runway, resolve no input.
+  Th f;
+  timehist::TimeHistory plain = f.make(), adaptive = f.make(), replayed = f.make();
+  SineInput input(0.05, 30.0, 2.5);
+  adaptive.setAttachmentInput(&input);
+  replayed.setAttachmentInput(&input);
+  timehist::StepRecord rec;
+  plain.recordSteps(&rec);
+  replayed.replaySteps(&rec);
+  timehist::TimeHistoryState sp = plain.initialState(), sa = adaptive.initialState(), sr = replayed.initialState();
+  stream::Chunk ga = f.gear, gr = f.gear, modal = f.modal;
+  double change = 0, diff = 0;  // largest |F_a − F_plain| and |F_r − F_a| [force]
+  while (sp.step < 24001) {
+    plain.process(sp, 128, modal, f.gear);
+    adaptive.process(sa, 128, modal, ga);
+    replayed.process(sr, 128, modal, gr);
+    for (int i = 0; i < 128; ++i) {
+      for (int g = 0; g < 2; ++g) {
+        change = std::max(change, std::abs(ga.data(i, g) - f.gear.data(i, g)));
+        diff = std::max(diff, std::abs(gr.data(i, g) - ga.data(i, g)));
+      }
+    }
+    for (timehist::TimeHistory* th : {&plain, &adaptive, &replayed}) th->clearEvents();
+  }
+  std::printf("strut-force change by the input %.6g lbf; replayed vs adaptive steps %.3e lbf (%.3e of it); "
+              "steps: plain %ld, adaptive %ld + %ld rejected, replayed %ld + %ld\n",
+              change, diff, diff / change, plain.acceptedSteps(), adaptive.acceptedSteps(), adaptive.rejectedSteps(),
+              replayed.acceptedSteps(), replayed.rejectedSteps());
+  EXPECT_EQ(replayed.replayFallbacks(), 0);
+  EXPECT_EQ(replayed.rejectedSteps(), 0);
+  EXPECT_GT(change, 10.0) << "the input moves the strut forces";
+  EXPECT_LT(diff, 2e-4 * change) << "measured 8.6e-5";
+}
+
+TEST(TimeHistory, AReplayedStepThatFaultsFallsBackToTheErrorControl) {
+  // From t = 2.56 s (the nose gear on the mat), a record of steps of 0.05 s (cut at the
+  // runway's breakpoints), replayed with a violent input (0.5 in at 16 Hz: the struts
+  // move at 50 in/s): a stage leaves the model's range, and the window goes on
+  // adaptively from that step's start, to the adaptive pass's answer within the
+  // integrator's tolerance.
+  Th f;
+  timehist::TimeHistory th = f.make(), ref = f.make();
+  timehist::TimeHistoryState st = th.initialState(), sr = ref.initialState();
+  SineInput input(0.5, 100.0, 2.56);
+  th.setAttachmentInput(&input);
+  ref.setAttachmentInput(&input);
+  while (st.step < 10240) {
+    th.process(st, 128, f.modal, f.gear);
+    ref.process(sr, 128, f.modal, f.gear);
+  }
+  ASSERT_TRUE(sameState(st, sr));
+  timehist::StepRecord rec;
+  for (int k = 0; k < 4; ++k) rec.steps.push_back({st.t0 + st.h + 0.05 * k, 0.05, 0.05});
+  th.replaySteps(&rec);
+  stream::Chunk gr = f.gear;
+  th.process(st, 128, f.modal, gr);
+  ref.process(sr, 128, f.modal, f.gear);
+  double diff = 0, change = 0;
+  for (int i = 0; i < 128; ++i) {
+    for (int g = 0; g < 2; ++g) {
+      diff = std::max(diff, std::abs(gr.data(i, g) - f.gear.data(i, g)));
+      change = std::max(change, std::abs(f.gear.data(i, g) - f.gear.data(0, g)));
+    }
+  }
+  std::printf("after the fallback: %.3e lbf from the adaptive pass (the window's strut forces vary by %.6g lbf)\n",
+              diff, change);
+  EXPECT_EQ(th.replayFallbacks(), 1);
+  EXPECT_LT(diff, 1e-5 * change);
 }

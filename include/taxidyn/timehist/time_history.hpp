@@ -77,6 +77,18 @@ struct RowSelection {
   int strut = 1;
 };
 
+// One accepted step of the adaptive scheme: [t0, t0 + h] and the length it proposed for
+// the next step [time].
+struct RecordedStep {
+  double t0, h, h_next;
+};
+
+// The steps of a pass (TimeHistory::recordSteps), for another pass to take again
+// (TimeHistory::replaySteps): in time order, each starting where the one before ends.
+struct StepRecord {
+  std::vector<RecordedStep> steps;
+};
+
 // Columns of the modal chunk: q (total), q̇, q̈, each p wide.
 // Columns of the gear chunk: for each quantity block (F_s, F_t, s, ṡ) one column per gear.
 class TimeHistory {
@@ -107,6 +119,29 @@ class TimeHistory {
   // at the end of every process() call and each call recomputes its first stage (the
   // input may have changed since the state was made).
   void setAttachmentInput(AttachmentInput* input) { input_ = input; }
+
+  // Adaptive scheme: from the next process() on, each call clears *rec and records in it
+  // the step in progress at its start (the one its first samples may lie in; none in the
+  // initial state), then every step it takes (null: no record). The vector keeps its
+  // storage, so once it has grown recording does not allocate.
+  void recordSteps(StepRecord* rec) {
+    record_ = rec;
+    if (rec && rec->steps.capacity() < 256) rec->steps.reserve(256);  // a window's steps, as a rule
+  }
+  // Adaptive scheme: from the next process() on, the steps are taken from *rec instead of
+  // chosen by the error control (null: chosen), with the same stages, dense output, events
+  // and breakpoints but no error estimate and no rejection. A step that starts where a
+  // recorded one starts has its length, to the bit; one that starts inside a recorded
+  // step ends where that one ends; a runway breakpoint and, with an attachment input, the
+  // window's end cut a step that goes past them. So a pass that replays its own record
+  // from the same state with the same input repeats it bit for bit, and one with another
+  // input differs by the input only. A step that faults (NumericalError in a stage, a
+  // non-finite end) or finds no recorded step for its start goes on adaptively, from its
+  // start, for the rest of that process() call (logged at debug level; counted by
+  // replayFallbacks()). *rec must not be the record being written.
+  void replaySteps(const StepRecord* rec) { replay_ = rec; }
+  // process() calls whose replay fell back to the error control [-].
+  long replayFallbacks() const { return fallbacks_; }
 
   // Runway position of gear g at time t [length].
   double gearPosition(int g, double t) const { return x0_[g] + motion_.distance(t); }
@@ -165,8 +200,12 @@ class TimeHistory {
   void processRk4(TimeHistoryState& st, int rows, stream::Chunk& modal, stream::Chunk& gear);
   void processDopri(TimeHistoryState& st, int rows, stream::Chunk& modal, stream::Chunk& gear,
                     RowSelection sel);
-  // One accepted Dormand–Prince step from the end of the current one.
+  // One accepted Dormand–Prince step from the end of the current one: chosen by the error
+  // control, or the replayed record's.
   void dopriStep(TimeHistoryState& st);
+  // The replayed step from t (a breakpoint at tb): its length h and whether it ends on the
+  // breakpoint; false if the record has none that covers t.
+  bool replayedStep(double t, double tb, double& h, bool& on_break);
   // The first breakpoint time after t (+inf if none): a wheel on a profile breakpoint,
   // or a kink of the motion or of the lift (kink_times_) [time].
   double nextBreakTime(double t) const;
@@ -236,6 +275,13 @@ class TimeHistory {
   AttachmentInput* input_ = nullptr;
   mutable std::vector<double> w_, wd_;  // its displacement and velocity per gear
   double window_end_ = 0.0;             // with an input: the adaptive steps end here [time]
+  // Recording and replaying steps (recordSteps, replaySteps); within one process() call:
+  // the next recorded step to look at and whether the replay has fallen back.
+  StepRecord* record_ = nullptr;
+  const StepRecord* replay_ = nullptr;
+  size_t replay_next_ = 0;
+  bool replay_off_ = false;
+  long fallbacks_ = 0;
   long rhs_count_ = 0;
   long split_count_ = 0;
   long accepted_ = 0, rejected_ = 0;
