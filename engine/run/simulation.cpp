@@ -437,6 +437,9 @@ Simulation::Simulation(const Model& model)
                                                between);
     hu_ = stream::Chunk(w, ni, cfg.analysis.dt);
     hu_last_ = hu_;
+    // A window's steps: rarely more than one per sample (the steps grow past dt but for
+    // a few after each kink), so the record does not grow in the steady state.
+    steps_.steps.reserve(static_cast<size_t>(w) + 16);
     if (iterative_) {
       // Without higher modes there is nothing to see: the plain time history, one pass.
       if (m_hi > 0) th_.setAttachmentInput(hi_.get());
@@ -449,6 +452,11 @@ Simulation::Simulation(const Model& model)
       shadow_ = std::make_unique<timehist::TimeHistory>(th_modes_, cfg.gears, model.statics, model.tracks, cfg.motion,
                                                         cfg.analysis.dt, integratorParams(cfg.analysis), cfg.lift);
       shadow_->setAttachmentInput(hi_.get());
+      // The shadow takes the plain time history's steps of the window (cut at its end),
+      // which runs first: the first correction then differs from the plain pass by the
+      // input only, and needs no error control of its own.
+      th_.recordSteps(&steps_);
+      shadow_->replaySteps(&steps_);
       modal_s_ = modal_;
       gear_s_ = gear_;
     }
@@ -619,6 +627,16 @@ void Simulation::iterate(SimulationState& st, int rows, timehist::RowSelection s
     ++pass;
     if (pass > 1) st.th = th_start_;
     th_.clearEvents();  // only the last pass's are the run's
+    // The second pass chooses the window's steps for the later ones, which take them
+    // again, so that those differ by their input only, not by the error control's choice
+    // of steps too (which would leave a change between passes at the integrator's
+    // tolerance). Not the first pass's: its input (held) has none of the later ones'
+    // variation within a step — at the mat's first breakpoint, the hold of the forces
+    // after it moves the attachments in the sample interval before it, which the first
+    // pass's long static step would spread over the samples before it (3.5e-8 of the
+    // static strut force on the reference, where the adaptive passes keep below 1e-9).
+    th_.recordSteps(pass == 2 ? &steps_ : nullptr);
+    th_.replaySteps(pass > 2 ? &steps_ : nullptr);
     hi_->setWindow(c.hi, hu_);
     th_.process(st.th, rows, modal_, gear_, sel);
     std::swap(hu_, hu_last_);

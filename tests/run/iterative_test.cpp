@@ -151,6 +151,50 @@ TEST(Iterative, TheHybridsDecouplingEstimateIsItsMeasuredErrorWithinAFactorThree
   }
 }
 
+TEST(Iterative, PassesAfterTheSecondTakeItsStepsAndConvergeInNoMorePasses) {
+  // Passes 3… replay pass 2's steps (timehist::TimeHistory::replaySteps), so that they
+  // differ by their input only. The reference (10 s, window 128) with each pass taking
+  // its own adaptive steps took 1098 passes in 313 windows (3.508, 6 at most) at the
+  // default iteration_tolerance 1e-6, and 1707 (5.454, 8 at most) at 1e-9: no more now.
+  // The replayed passes reject no trial step: the rejections do not grow with the
+  // passes (with adaptive passes: 1588 and 2466).
+  struct Before {
+    const char* tol;
+    long passes, most;
+  };
+  long rejected[2], k = 0;
+  for (const Before b : {Before{"1e-6", 1098, 6}, Before{"1e-9", 1707, 8}}) {
+    const Result r = runSets(with(kIterative, {std::string("analysis.iteration_tolerance=") + b.tol}));
+    std::printf("iteration tolerance %s: %ld passes in %ld windows (%.3f, most %ld; before %ld, most %ld); "
+                "%ld accepted, %ld rejected steps\n",
+                b.tol, r.stats.iterations, r.stats.windows, static_cast<double>(r.stats.iterations) / r.stats.windows,
+                r.stats.most_iterations, b.passes, b.most, r.stats.accepted_steps, r.stats.rejected_steps);
+    EXPECT_EQ(r.stats.windows, 313);
+    EXPECT_EQ(r.stats.unconverged, 0);
+    EXPECT_LE(r.stats.iterations, b.passes) << b.tol;
+    EXPECT_LE(r.stats.most_iterations, b.most) << b.tol;
+    rejected[k++] = r.stats.rejected_steps;
+  }
+  EXPECT_LE(rejected[1], rejected[0] + 10) << "609 more passes, no more rejections";
+}
+
+TEST(Iterative, TheEstimateOnThePlainTimeHistorysStepsIsTheAdaptiveOnes) {
+  // The decoupling estimate's shadow replays the plain time history's steps of each
+  // window (cut at the window's end) instead of choosing its own. With steps of its own
+  // it was 145.90768597924762 and 333.34543599355675 lbf on the reference (8/14, 10 s);
+  // on the replayed steps it is within 1e-6 of that (measured: 3.6e-9 and 1.4e-8).
+  const Result h = runSets({});
+  ASSERT_EQ(h.stats.decoupling.size(), 2u);
+  ASSERT_LT(h.stats.decoupling_failed_at, 0.0);
+  const double adaptive[] = {145.90768597924762, 333.34543599355675};
+  for (int g = 0; g < 2; ++g) {
+    const double rel = std::abs(h.stats.decoupling[g] / adaptive[g] - 1.0);
+    std::printf("gear %d: estimate %.17g lbf on the replayed steps, %.17g on its own: %.3e apart\n", g,
+                h.stats.decoupling[g], adaptive[g], rel);
+    EXPECT_LT(rel, 1e-6);
+  }
+}
+
 TEST(Iterative, AWindowThatDoesNotConvergeStopsTheRunNamingItsTime) {
   // One pass cannot show convergence once the strut forces change (the nose gear on the
   // mat's ramp, t ≈ 2.4 s); before, the static windows converge in it.

@@ -229,6 +229,9 @@ class Simulation {
   std::unique_ptr<synth::HigherModes> hi_;
   std::unique_ptr<timehist::TimeHistory> shadow_;  // hybrid: the first correction's
   timehist::TimeHistoryState th_start_;            // iterative: the window's start
+  // The window's steps: the iterative hybrid's second pass's, or the plain time history's
+  // for the shadow (made within the window: nothing of it crosses to the next).
+  timehist::StepRecord steps_;
   stream::Chunk hu_, hu_last_;                     // the higher modes' inputs: this pass's, the last
   stream::Chunk modal_s_, gear_s_;                 // the shadow's chunks
   std::vector<double> scale_;                      // iterative: per gear, the scale of the change [force]
