@@ -451,6 +451,7 @@ void Synth::processFast(SynthState& st, int rows, stream::Chunk& outputs) {
 }
 
 void Synth::accelerations(int rows, int every, stream::Chunk& out) const {
+  if (ms_ == 0) return;  // every mode in the transfer functions: no columns
   for (int i = out.firstRowOf(every); i < rows; i += every) {
     double* q = &out.data(i, 0);
     const double* f = f_.data() + static_cast<size_t>(i) * ms_;
