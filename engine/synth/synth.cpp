@@ -45,11 +45,6 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
     rec_.push_back(discretize(p_.omega(j), p_.zeta(j), p_.gen_mass(j), p_.dt));
   }
   eq_ = ModalCoefficients(p_.omega, p_.zeta, p_.gen_mass);
-  // A flat copy for the per-sample loops: participation by mode.
-  pf_.resize(static_cast<size_t>(m_) * inputs());
-  for (int j = 0; j < m_; ++j) {
-    for (int g = 0; g < inputs(); ++g) pf_[j * inputs() + g] = p_.participation(j, g);
-  }
   is_fast_.assign(m_, 0);
   for (int j = 0; j < m_; ++j) slow_.push_back(j);
   if (p_.backend == Backend::Recurrence) {
@@ -170,7 +165,7 @@ void Synth::compactSlowModes() {
   Eigen::VectorXd w(ms_), z(ms_), mass(ms_);
   for (int c = 0; c < ms_; ++c) {
     const int j = slow_[c];
-    for (int g = 0; g < ni; ++g) pc_[static_cast<size_t>(g) * ms_ + c] = pf_[j * ni + g];
+    for (int g = 0; g < ni; ++g) pc_[static_cast<size_t>(g) * ms_ + c] = p_.participation(j, g);
     w(c) = p_.omega(j);
     z(c) = p_.zeta(j);
     mass(c) = p_.gen_mass(j);

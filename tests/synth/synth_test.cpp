@@ -197,6 +197,34 @@ TEST(Synth, ContinuingFromACopiedStateIsBitIdentical) {
   }
 }
 
+// Drives s over n samples of random inputs (from rest, seed `seed`), window by window;
+// returns its modal outputs (q, q̇, q̈ of the modes it carries) and, with fast modes,
+// its outputs (`outputs` columns).
+struct OutputsRun {
+  stream::RowMatrix modal, outputs;
+};
+OutputsRun synthesizeWithOutputs(synth::Synth& s, const synth::SynthParams& p, int n, int outputs, unsigned seed) {
+  OutputsRun r;
+  synth::SynthState st = s.initialState();
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g;
+  r.modal.setZero(n, 3 * s.outputModes());
+  r.outputs.setZero(n, outputs);
+  stream::Chunk u(p.window, s.inputs(), p.dt), out(p.window, 3 * s.modes(), p.dt), y(p.window, outputs, p.dt);
+  while (st.step < n) {
+    const int rows = static_cast<int>(std::min<long>(p.window, n - st.step));
+    u.rows = rows;
+    for (int i = 0; i < rows; ++i) {
+      for (int k = 0; k < s.inputs(); ++k) u.data(i, k) = st.step + i == 0 ? 0.0 : 1e4 * g(rng);
+    }
+    const long first = st.step;
+    s.process(st, u, out, &y);
+    r.modal.middleRows(first, rows) = out.data.topRows(rows).leftCols(3 * s.outputModes());
+    if (!s.fastModes().empty()) r.outputs.middleRows(first, rows) = y.data.topRows(rows);
+  }
+  return r;
+}
+
 TEST(Synth, SplitIsTheRecurrenceForSlowModesAndTheFftPathForFastOnes) {
   // With outputs, the FFT and split backends sum the modes that die out within a window
   // into transfer functions; the split backend steps the others by the recurrence. So
@@ -233,23 +261,9 @@ TEST(Synth, SplitIsTheRecurrenceForSlowModesAndTheFftPathForFastOnes) {
     Run r;
     r.fast = s.fastModes();
     for (int j = 0; j < s.modes(); ++j) r.column.push_back(s.column(j));
-    synth::SynthState st = s.initialState();
-    std::mt19937 rng(11);
-    std::normal_distribution<double> g;
-    r.modal.setZero(n, 3 * s.outputModes());
-    r.outputs.setZero(n, 3);
-    stream::Chunk u(window, 2, p.dt), out(window, 3 * s.modes(), p.dt), y(window, 3, p.dt);
-    while (st.step < n) {
-      const int rows = static_cast<int>(std::min<long>(window, n - st.step));
-      u.rows = rows;
-      for (int i = 0; i < rows; ++i) {
-        for (int k = 0; k < 2; ++k) u.data(i, k) = st.step + i == 0 ? 0.0 : 1e4 * g(rng);
-      }
-      const long first = st.step;
-      s.process(st, u, out, &y);
-      r.modal.middleRows(first, rows) = out.data.topRows(rows).leftCols(3 * s.outputModes());
-      if (!r.fast.empty()) r.outputs.middleRows(first, rows) = y.data.topRows(rows);
-    }
+    OutputsRun o = synthesizeWithOutputs(s, p, n, 3, 11);
+    r.modal = std::move(o.modal);
+    r.outputs = std::move(o.outputs);
     return r;
   };
   const synth::SynthParams ps = withOutputs(Backend::Split);
@@ -301,24 +315,10 @@ TEST(Synth, SplitWithEveryModeFastIsTheFftPath) {
     return p;
   };
   auto run = [&](Backend be) {
-    synth::Synth s(params(be));
+    const synth::SynthParams p = params(be);
+    synth::Synth s(p);
     EXPECT_EQ(s.outputModes(), 0) << synth::backendName(be);
-    synth::SynthState st = s.initialState();
-    stream::Chunk u(window, 2, 0.00025), out(window, 0, 0.00025), y(window, 2, 0.00025);
-    stream::RowMatrix all(n, 2);
-    std::mt19937 rng(3);
-    std::normal_distribution<double> g;
-    while (st.step < n) {
-      const int rows = static_cast<int>(std::min<long>(window, n - st.step));
-      u.rows = rows;
-      for (int i = 0; i < rows; ++i) {
-        for (int k = 0; k < 2; ++k) u.data(i, k) = st.step + i == 0 ? 0.0 : 1e4 * g(rng);
-      }
-      const long first = st.step;
-      s.process(st, u, out, &y);
-      all.middleRows(first, rows) = y.data.topRows(rows);
-    }
-    return all;
+    return synthesizeWithOutputs(s, p, n, 2, 3).outputs;
   };
   const stream::RowMatrix split = run(Backend::Split), fft = run(Backend::Fft);
   EXPECT_EQ(split, fft);

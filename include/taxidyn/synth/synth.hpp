@@ -108,7 +108,6 @@ class Synth {
   // The recurrence's step over the slow modes, in blocks of 4 columns: per block A00 A01
   // A10 A11 B0q B0v B1q B1v 1/M 2ζω ω² (4 each), and the participation (4 per input).
   std::vector<double> coef_, pb_;
-  std::vector<double> pf_;        // modes × inputs, row-major participation
   std::vector<double> pc_;        // inputs × slow modes by column, row-major participation
   // FFT and split backends: size n_ ≥ 2·window, spectra of the truncated impulse
   // responses (FFT: of the slow modes too).
