@@ -113,7 +113,8 @@ taxidyn_stage(stream taxidyn_common taxidyn_zlib taxidyn_fftw3)  # zlib: gzip ou
 taxidyn_stage(synth taxidyn_stream taxidyn_fftw3)
 # The recurrence's step works on four-double vectors, inlined within the file: none
 # crosses a call boundary, so GCC's note on their ABI without AVX (-Wpsabi) does not apply.
-set_source_files_properties(engine/synth/synth.cpp PROPERTIES COMPILE_OPTIONS "-Wno-psabi")
+# Its clones (x86-64-v4, AVX2, the baseline) give the same bits only without FMA contraction.
+set_source_files_properties(engine/synth/synth.cpp PROPERTIES COMPILE_OPTIONS "-Wno-psabi;-ffp-contract=off")
 # The higher modes' recurrence kernel is built for AVX2 and the baseline (same bits).
 set_source_files_properties(engine/synth/higher_modes.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 # Readers of the FE solvers' files (CalculiX, Nastran) and of the neutral modal format.

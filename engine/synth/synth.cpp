@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+#include <type_traits>
 
 namespace taxidyn::synth {
 
@@ -156,8 +157,8 @@ void Synth::compactSlowModes() {
   col_.assign(m_, -1);
   for (size_t c = 0; c < slow_.size(); ++c) col_[slow_[c]] = static_cast<int>(c);
   ms_ = static_cast<int>(slow_.size());
-  // The FFT path keeps the window's modal forces; the recurrence needs two samples'.
-  f_.setZero(p_.backend == Backend::Fft ? p_.window : 2, ms_);
+  // The FFT path keeps the window's modal forces; the recurrence needs one sample's.
+  f_.setZero(p_.backend == Backend::Fft ? p_.window : 1, ms_);
   // The slow modes' participation (input-major) and equation coefficients in column
   // order, for loops that run over contiguous columns.
   const int ni = inputs();
@@ -265,70 +266,107 @@ using V4 = double __attribute__((vector_size(4 * sizeof(double))));
 }
 [[gnu::always_inline]] inline void store4(double* p, V4 x) { std::memcpy(p, &x, sizeof x); }
 
-// Every mode one step of its exact first-order-hold recurrence, [q v] ← A·[q v] + B0·f0
-// + B1·f1, in one pass with what goes with it: the forces f1 of the new sample from its
-// ni inputs u (summed in input order from 0, the bits of forcesOfSample), stored for the
-// next step; with a row, the new q, q̇ and q̈ (the modal equation under f1) written to it
-// too. Coefficients and participation in blocks of kLanes modes (kStepCoefficients per
-// mode, then ni), so that one pointer reaches them all. Without FMA contraction (none
-// without -mfma) the AVX2 clone and the baseline give the same bits.
-template <bool Row>
+// One mode block's step (V4: four modes; double: one, the partial block's lanes): the
+// forces f of the new sample from its ni inputs u (summed in input order from 0, the
+// bits of forcesOfSample), then [q v] ← A·[q v] + B0·f0 + B1·f, and with a row the new
+// q, q̇ and q̈ (the modal equation under f) written to it. c, p: the block's coefficients
+// and participation, lane stride L; r: the block's place in the row, rows of stride m.
+template <typename T, bool Row>
+[[gnu::always_inline]] inline void stepLanes(int ni, int m, const double* __restrict cb, const double* __restrict pb,
+                                             const double* __restrict u, T& q, T& v, const T& f0, T& f,
+                                             double* __restrict r) {
+  constexpr int L = kLanes;
+  auto ld = [](const double* a) {
+    if constexpr (std::is_same_v<T, double>) {
+      return *a;
+    } else {
+      return load4(a);
+    }
+  };
+  auto st = [](double* a, const T& x) {
+    if constexpr (std::is_same_v<T, double>) {
+      *a = x;
+    } else {
+      store4(a, x);
+    }
+  };
+  f = T{} + 0.0;
+  for (int g = 0; g < ni; ++g) f += ld(pb + g * L) * u[g];
+  const T qn = ld(cb) * q + ld(cb + L) * v + ld(cb + 4 * L) * f0 + ld(cb + 6 * L) * f;
+  const T vn = ld(cb + 2 * L) * q + ld(cb + 3 * L) * v + ld(cb + 5 * L) * f0 + ld(cb + 7 * L) * f;
+  q = qn;
+  v = vn;
+  if (Row) {
+    st(r, qn);
+    st(r + m, vn);
+    T a;
+    ModalCoefficients::acceleration(a, ld(cb + 8 * L), ld(cb + 9 * L), ld(cb + 10 * L), f, qn, vn);
+    st(r + 2 * m, a);
+  }
+}
+
+// Every mode two steps of its exact first-order-hold recurrence, samples u0 then u1, in
+// one pass over the modes, so that each block's coefficients are loaded once for both:
+// f0 holds the forces of the sample before, and gets those of u1; with a row (r0, r1)
+// the sample's q, q̇, q̈ are written to it. Coefficients and participation in blocks of
+// kLanes modes (kStepCoefficients per mode, then ni). The operations of each step are
+// those of one step alone, so the bits do not depend on the pairing; without FMA
+// contraction (-ffp-contract=off) the clones give the same bits as the baseline.
+template <bool Row0, bool Row1, bool Two>
 [[gnu::always_inline]] inline void stepBody(int ni, int m, const double* __restrict c, const double* __restrict p,
-                                            const double* __restrict u, const double* __restrict f0,
-                                            double* __restrict f1, double* __restrict q, double* __restrict v,
-                                            double* __restrict row) {
+                                            const double* __restrict u0, const double* __restrict u1,
+                                            double* __restrict f0, double* __restrict q, double* __restrict v,
+                                            double* __restrict r0, double* __restrict r1) {
   constexpr int L = kLanes;
   const int nb = (m + L - 1) / L, full = m / L;
   for (int b = 0; b < full; ++b) {
     const double* cb = c + static_cast<size_t>(b) * kStepCoefficients * L;
     const double* pb = p + static_cast<size_t>(b) * ni * L;
     const int j = b * L;
-    V4 f = {0.0, 0.0, 0.0, 0.0};
-    for (int g = 0; g < ni; ++g) f += load4(pb + g * L) * u[g];
-    store4(f1 + j, f);
-    const V4 x0 = load4(q + j), x1 = load4(v + j), g0 = load4(f0 + j);
-    const V4 qn = load4(cb) * x0 + load4(cb + L) * x1 + load4(cb + 4 * L) * g0 + load4(cb + 6 * L) * f;
-    const V4 vn = load4(cb + 2 * L) * x0 + load4(cb + 3 * L) * x1 + load4(cb + 5 * L) * g0 + load4(cb + 7 * L) * f;
-    store4(q + j, qn);
-    store4(v + j, vn);
-    if (Row) {
-      store4(row + j, qn);
-      store4(row + m + j, vn);
-      V4 a;
-      ModalCoefficients::acceleration(a, load4(cb + 8 * L), load4(cb + 9 * L), load4(cb + 10 * L), f, qn, vn);
-      store4(row + 2 * m + j, a);
-    }
+    V4 x0 = load4(q + j), x1 = load4(v + j), g0 = load4(f0 + j), g1, g2;
+    stepLanes<V4, Row0>(ni, m, cb, pb, u0, x0, x1, g0, g1, r0 + j);
+    if (Two) stepLanes<V4, Row1>(ni, m, cb, pb, u1, x0, x1, g1, g2, r1 + j);
+    store4(f0 + j, Two ? g2 : g1);
+    store4(q + j, x0);
+    store4(v + j, x1);
   }
   // The last, partial block lane by lane (the same operations).
   for (int j = full * L; j < m; ++j) {
     const double* cb = c + static_cast<size_t>(nb - 1) * kStepCoefficients * L + (j - full * L);
     const double* pb = p + static_cast<size_t>(nb - 1) * ni * L + (j - full * L);
-    double f = 0.0;
-    for (int g = 0; g < ni; ++g) f += pb[g * L] * u[g];
-    f1[j] = f;
-    const double x0 = q[j], x1 = v[j];
-    const double qn = cb[0] * x0 + cb[L] * x1 + cb[4 * L] * f0[j] + cb[6 * L] * f;
-    const double vn = cb[2 * L] * x0 + cb[3 * L] * x1 + cb[5 * L] * f0[j] + cb[7 * L] * f;
-    q[j] = qn;
-    v[j] = vn;
-    if (Row) {
-      row[j] = qn;
-      row[m + j] = vn;
-      ModalCoefficients::acceleration(row[2 * m + j], cb[8 * L], cb[9 * L], cb[10 * L], f, qn, vn);
-    }
+    double x0 = q[j], x1 = v[j], g1, g2;
+    stepLanes<double, Row0>(ni, m, cb, pb, u0, x0, x1, f0[j], g1, r0 + j);
+    if (Two) stepLanes<double, Row1>(ni, m, cb, pb, u1, x0, x1, g1, g2, r1 + j);
+    f0[j] = Two ? g2 : g1;
+    q[j] = x0;
+    v[j] = x1;
   }
 }
 
+// Every mode one step (u1 null) or two steps (samples u0, then u1) of its recurrence;
+// f0: the forces of the sample before, replaced by those of the last sample stepped;
+// r0, r1: the rows to write the samples' q, q̇, q̈ to, or null.
 #if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
-__attribute__((target_clones("avx2", "default")))
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #endif
-void stepModes(int ni, int m, const double* __restrict c, const double* __restrict p, const double* __restrict u,
-               const double* __restrict f0, double* __restrict f1, double* __restrict q, double* __restrict v,
-               double* __restrict row) {
-  if (row) {
-    stepBody<true>(ni, m, c, p, u, f0, f1, q, v, row);
+void stepModes(int ni, int m, const double* __restrict c, const double* __restrict p, const double* __restrict u0,
+               const double* __restrict u1, double* __restrict f0, double* __restrict q, double* __restrict v,
+               double* __restrict r0, double* __restrict r1) {
+  const int k = (r0 ? 1 : 0) + (r1 ? 2 : 0);
+  if (!u1) {
+    if (r0) {
+      stepBody<true, false, false>(ni, m, c, p, u0, u1, f0, q, v, r0, r1);
+    } else {
+      stepBody<false, false, false>(ni, m, c, p, u0, u1, f0, q, v, r0, r1);
+    }
+  } else if (k == 3) {
+    stepBody<true, true, true>(ni, m, c, p, u0, u1, f0, q, v, r0, r1);
+  } else if (k == 2) {
+    stepBody<false, true, true>(ni, m, c, p, u0, u1, f0, q, v, r0, r1);
+  } else if (k == 1) {
+    stepBody<true, false, true>(ni, m, c, p, u0, u1, f0, q, v, r0, r1);
   } else {
-    stepBody<false>(ni, m, c, p, u, f0, f1, q, v, row);
+    stepBody<false, false, true>(ni, m, c, p, u0, u1, f0, q, v, r0, r1);
   }
 }
 
@@ -338,11 +376,10 @@ const double* Synth::processRecurrence(SynthState& st, const stream::Chunk& u, s
   // The slow modes by column: column c is mode slow_[c], its q, q̇ at c, ms_ + c (the
   // recurrence backend: every mode, column(j) = j). Sample by sample (the chunks are
   // row-major): the modes' forces at the next sample, then every mode one step, the
-  // row written with it if asked for; the forces of two samples at a time.
+  // row written with it if asked for; the forces of one sample kept.
   const int ms = ms_, ni = inputs(), rows = u.rows;
   if (ms == 0) return nullptr;  // every mode in the transfer functions: nothing to step
   double* f0 = f_.data();
-  double* f1 = f_.data() + ms;
   forcesOfSample(ni, ms, pc_.data(), &u.data(0, 0), f0);
   // The first sample: at rest at the start of the run, else one step from the carry.
   for (int c = 0; c < ms; ++c) {
@@ -366,13 +403,18 @@ const double* Synth::processRecurrence(SynthState& st, const stream::Chunk& u, s
       next += every;
     }
   }
-  for (int i = 1; i < rows; ++i) {
-    // The rows asked for get q̈ too; the last row (the carry) only needs q and q̇, which
-    // the step's row gives with them.
+  // Two samples at a time (one if one is left). The rows asked for get q̈ too; the last
+  // row (the carry) only needs q and q̇, which the step's row gives with them.
+  auto rowOf = [&](int i) -> double* {
     const bool asked = i == next, write = asked || i + 1 == rows;
-    stepModes(ni, ms, coef_.data(), pb_.data(), &u.data(i, 0), f0, f1, q, v, write ? &out.data(i, 0) : nullptr);
     if (asked) next += every;
-    std::swap(f0, f1);
+    return write ? &out.data(i, 0) : nullptr;
+  };
+  for (int i = 1; i < rows; i += 2) {
+    const bool two = i + 1 < rows;
+    double* r0 = rowOf(i);
+    double* r1 = two ? rowOf(i + 1) : nullptr;
+    stepModes(ni, ms, coef_.data(), pb_.data(), &u.data(i, 0), two ? &u.data(i + 1, 0) : nullptr, f0, q, v, r0, r1);
   }
   return f0;
 }

@@ -103,7 +103,7 @@ class Synth {
   std::vector<ModeRecurrence> rec_;
   ModalCoefficients eq_;          // the modal equation's coefficients
   ModalCoefficients eqc_;         // the same of the slow modes, by column
-  stream::RowMatrix f_;           // the slow modes' forces: FFT: window × outputModes(); else 2 samples
+  stream::RowMatrix f_;           // the slow modes' forces: FFT: window × outputModes(); else 1 sample
   Eigen::MatrixXd xr_;            // slow modes × 2: the recurrence's running state (q, q̇)
   // The recurrence's step over the slow modes, in blocks of 4 columns: per block A00 A01
   // A10 A11 B0q B0v B1q B1v 1/M 2ζω ω² (4 each), and the participation (4 per input).
