@@ -115,8 +115,10 @@ taxidyn_stage(synth taxidyn_stream taxidyn_fftw3)
 # crosses a call boundary, so GCC's note on their ABI without AVX (-Wpsabi) does not apply.
 # Its clones (x86-64-v4, AVX2, the baseline) give the same bits only without FMA contraction.
 set_source_files_properties(engine/synth/synth.cpp PROPERTIES COMPILE_OPTIONS "-Wno-psabi;-ffp-contract=off")
-# The higher modes' recurrence kernel is built for AVX2 and the baseline (same bits).
-set_source_files_properties(engine/synth/higher_modes.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+# The higher modes' recurrence kernel and the in-interval response's sums are built for
+# AVX2 and the baseline (same bits).
+set_source_files_properties(engine/synth/higher_modes.cpp engine/synth/interval_response.cpp PROPERTIES
+  COMPILE_OPTIONS "-ffp-contract=off")
 # Readers of the FE solvers' files (CalculiX, Nastran) and of the neutral modal format.
 taxidyn_stage(import taxidyn_structure taxidyn_toml nlohmann_json::nlohmann_json)
 taxidyn_stage(config taxidyn_structure taxidyn_gear taxidyn_runway taxidyn_loads taxidyn_import taxidyn_toml)

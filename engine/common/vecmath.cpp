@@ -135,7 +135,70 @@ void tanhFast(const double* x, double* out, int n) {
   }
 }
 
+// sin r and cos r for |r| ≤ π/4 (a little more is harmless): fdlibm's kernels
+// (k_sin.c, k_cos.c) without the reduction's tail, error < 1 ulp.
+inline void sinCosReduced(double r, double& s, double& c) {
+  constexpr double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+                   S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+                   S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+  constexpr double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+                   C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+                   C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+  const double z = r * r;
+  const double sr = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+  s = r + (z * r) * (S1 + z * sr);
+  const double cr = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+  const double hz = 0.5 * z, w = 1.0 - hz;
+  c = w + (((1.0 - w) - hz) + z * cr);
+}
+
+// The fast path of expCosSin: elements it does not cover are left NaN for expCosSin()
+// to redo with libm.
+#if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void expCosSinFast(const double* a, const double* b, double* c, double* s, int n) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  // π/2 in three parts of 33 bits (fdlibm's pio2_1, pio2_2, and the tail pio2_2t):
+  // n·pio2_1 and n·pio2_2 are exact for |n| < 2^20, so b − n·π/2 is within ~1 ulp of
+  // its magnitude (≤ π/4) in absolute terms for |b| ≤ 2^19.
+  constexpr double invpio2 = 6.36619772367581382433e-01, pio2_1 = 1.57079632673412561417e+00,
+                   pio2_2 = 6.07710050630396597660e-11, pio2_2t = 2.02226624879595063154e-21;
+  for (int i = 0; i < n; ++i) {
+    const double ai = a[i], bi = b[i];
+    const bool ok = (std::abs(ai) <= 708.0) & (std::abs(bi) <= 0x1p19);  // false for NaN
+    const double av = ok ? ai : 0.0, bv = ok ? bi : 0.0;
+    const double t = bv * invpio2 + kShifter;  // 0x1.8p52 + k, k = round(b·2/π)
+    const double k = t - kShifter;
+    const double r = ((bv - k * pio2_1) - k * pio2_2) - k * pio2_2t;
+    const u64 q = std::bit_cast<u64>(t) - kShifterBits;  // k mod 2^64: its low bits are k's
+    double sr, cr;
+    sinCosReduced(r, sr, cr);
+    // Quadrant k mod 4: sin b = (sin r, cos r, −sin r, −cos r), cos b = (cos r, −sin r,
+    // −cos r, sin r).
+    const bool swap = (q & 1) != 0;
+    const double sv = swap ? cr : sr, cv = swap ? sr : cr;
+    const u64 ss = (q & 2) << 62, cs = ((q + 1) & 2) << 62;
+    const double e = expModerate(av);
+    const double sb = std::bit_cast<double>(std::bit_cast<u64>(sv) ^ ss);
+    const double cb = std::bit_cast<double>(std::bit_cast<u64>(cv) ^ cs);
+    c[i] = ok ? e * cb : kNaN;
+    s[i] = ok ? e * sb : kNaN;
+  }
+}
+
 }  // namespace
+
+void expCosSin(const double* a, const double* b, double* c, double* s, int n) {
+  expCosSinFast(a, b, c, s, n);
+  for (int i = 0; i < n; ++i) {
+    if (std::isnan(c[i])) {
+      const double e = std::exp(a[i]);
+      c[i] = e * std::cos(b[i]);
+      s[i] = e * std::sin(b[i]);
+    }
+  }
+}
 
 void pow(const double* x, const double* y, double* out, int n) {
   powFast(x, y, out, n);

@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "taxidyn/common/vecmath.hpp"
+
 namespace taxidyn::synth {
 
 namespace {
@@ -32,6 +34,29 @@ int seriesDegree(double wh_max) {
 }
 
 void invalid(const std::string& what) { throw std::invalid_argument("IntervalResponse: " + what); }
+
+// Σ_i a_i·x_i + b_i·y_i over n terms (b, y may be null: Σ a_i·x_i), in four partial
+// sums (term i in sum i mod 4: a thousand modes' sum is otherwise one chain of
+// additions), as four lanes. Built for AVX2 and the baseline without FMA contraction
+// (the file's flags): the same bits on either.
+#if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
+__attribute__((target_clones("avx2", "default")))
+#endif
+double dotPair(int n, const double* __restrict a, const double* __restrict x, const double* __restrict b,
+               const double* __restrict y) {
+  double s[4] = {0, 0, 0, 0};
+  int i = 0;
+  if (b) {
+    for (; i + 4 <= n; i += 4)
+      for (int l = 0; l < 4; ++l) s[l] += a[i + l] * x[i + l] + b[i + l] * y[i + l];
+    for (; i < n; ++i) s[i & 3] += a[i] * x[i] + b[i] * y[i];
+  } else {
+    for (; i + 4 <= n; i += 4)
+      for (int l = 0; l < 4; ++l) s[l] += a[i + l] * x[i + l];
+    for (; i < n; ++i) s[i & 3] += a[i] * x[i];
+  }
+  return (s[0] + s[1]) + (s[2] + s[3]);
+}
 
 }  // namespace
 
@@ -82,13 +107,16 @@ IntervalResponse::IntervalResponse(const Eigen::VectorXd& omega, const Eigen::Ve
   coef_.assign(static_cast<size_t>(ms) * (nser_ + 1), 0.0);
   pq_.assign(static_cast<size_t>(nser_ + 1) * r_, 0.0);
   pv_.assign(static_cast<size_t>(nser_) * r_, 0.0);
-  for (std::vector<double>* v : {&tsig_, &twd_, &tp_, &tq_, &ta_, &tb_, &tpd_, &tqd_}) v->assign(mt, 0.0);
+  for (std::vector<double>* v : {&tsig_, &twd_, &tp_, &tq_, &ta_, &tb_, &tpd_, &tqd_, &tiw2_, &tiwd_, &ea_, &eb_, &ec_, &es_})
+    v->assign(mt, 0.0);
   for (std::vector<double>* v : {&ctr_, &cp_, &cq_, &cpd_, &cqd_}) v->assign(static_cast<size_t>(mt) * r_, 0.0);
   for (int i = 0; i < mt; ++i) {
     const int j = trig_[i];
     tsig_[i] = sigma_(j);
     twd_[i] = omega(j) * std::sqrt((1.0 - zeta(j)) * (1.0 + zeta(j)));
-    for (int r = 0; r < r_; ++r) ctr_[static_cast<size_t>(i) * r_ + r] = out_rows(r, j);
+    tiw2_[i] = 1.0 / (omega(j) * omega(j));
+    tiwd_[i] = 1.0 / twd_[i];
+    for (int r = 0; r < r_; ++r) ctr_[static_cast<size_t>(r) * mt + i] = out_rows(r, j);
   }
 }
 
@@ -145,27 +173,32 @@ void IntervalResponse::begin(const Eigen::Ref<const Eigen::MatrixXd>& x, const E
   const int mt = static_cast<int>(trig_.size());
   for (int i = 0; i < mt; ++i) {
     const int j = trig_[i];
-    const double w2 = omega_(j) * omega_(j), sg = tsig_[i], wd = twd_[i];
+    const double sg = tsig_[i], wd = twd_[i];
     const double a0 = f0(j) * minv_(j), a1 = (f1(j) - f0(j)) * minv_(j) * ih;
-    const double be = a1 / w2, al = (a0 - 2.0 * sg * be) / w2;
-    const double p = x(0, j) - al, q = (x(1, j) - be + sg * p) / wd;
+    const double be = a1 * tiw2_[i], al = (a0 - 2.0 * sg * be) * tiw2_[i];
+    const double p = x(0, j) - al, q = (x(1, j) - be + sg * p) * tiwd_[i];
     tp_[i] = p;
     tq_[i] = q;
     ta_[i] = al;
     tb_[i] = be;
     tpd_[i] = -sg * p + wd * q;
     tqd_[i] = -sg * q - wd * p;
-    const size_t o = static_cast<size_t>(i) * R;
-    for (int r = 0; r < R; ++r) {
-      const double c = ctr_[o + r];
-      cp_[o + r] = c * p;
-      cq_[o + r] = c * q;
-      cpd_[o + r] = c * tpd_[i];
-      cqd_[o + r] = c * tqd_[i];
-      pq_[r] += c * al;                             // α: constant in s
-      pq_[static_cast<size_t>(R) + r] += c * be * h;  // β·τ = β·h·s
-      pv_[r] += c * be * h;                         // h·β
+  }
+  // Their products with the output rows (output by output, over contiguous modes), and
+  // α + β·τ summed into the series' first two coefficients.
+  for (int r = 0; r < R; ++r) {
+    const size_t o = static_cast<size_t>(r) * mt;
+    const double* c = ctr_.data() + o;
+    for (int i = 0; i < mt; ++i) {
+      cp_[o + i] = c[i] * tp_[i];
+      cq_[o + i] = c[i] * tq_[i];
+      cpd_[o + i] = c[i] * tpd_[i];
+      cqd_[o + i] = c[i] * tqd_[i];
     }
+    const double sa = dotPair(mt, c, ta_.data(), nullptr, nullptr), sb = dotPair(mt, c, tb_.data(), nullptr, nullptr);
+    pq_[r] += sa;                                  // α: constant in s
+    pq_[static_cast<size_t>(R) + r] += sb * h;     // β·τ = β·h·s
+    pv_[r] += sb * h;                              // h·β
   }
 }
 
@@ -195,14 +228,22 @@ void IntervalResponse::eval(double tau, double* y, double* ydot) const {
     }
   }
   const int mt = static_cast<int>(trig_.size());
-  for (int i = 0; i < mt; ++i) {
-    const double e = std::exp(-tsig_[i] * tau), ph = twd_[i] * tau;
-    const double ec = e * std::cos(ph), es = e * std::sin(ph);
-    const size_t o = static_cast<size_t>(i) * R;
-    for (int r = 0; r < R; ++r) y[r] += cp_[o + r] * ec + cq_[o + r] * es;
-    if (ydot)
-      for (int r = 0; r < R; ++r) ydot[r] += cpd_[o + r] * ec + cqd_[o + r] * es;
+  if (mt == 0) return;
+  phasors(tau);
+  for (int r = 0; r < R; ++r) {
+    const size_t o = static_cast<size_t>(r) * mt;
+    y[r] += dotPair(mt, cp_.data() + o, ec_.data(), cq_.data() + o, es_.data());
+    if (ydot) ydot[r] += dotPair(mt, cpd_.data() + o, ec_.data(), cqd_.data() + o, es_.data());
   }
+}
+
+void IntervalResponse::phasors(double tau) const {
+  const int mt = static_cast<int>(trig_.size());
+  for (int i = 0; i < mt; ++i) {
+    ea_[i] = -tsig_[i] * tau;
+    eb_[i] = twd_[i] * tau;
+  }
+  vm::expCosSin(ea_.data(), eb_.data(), ec_.data(), es_.data(), mt);
 }
 
 void IntervalResponse::state(double tau, Eigen::Ref<Eigen::MatrixXd> x) const {
@@ -221,9 +262,9 @@ void IntervalResponse::state(double tau, Eigen::Ref<Eigen::MatrixXd> x) const {
     x(0, ser_[i]) = q;
     x(1, ser_[i]) = v * ih;
   }
+  phasors(tau);
   for (size_t i = 0; i < trig_.size(); ++i) {
-    const double e = std::exp(-tsig_[i] * tau), ph = twd_[i] * tau;
-    const double ec = e * std::cos(ph), es = e * std::sin(ph);
+    const double ec = ec_[i], es = es_[i];
     x(0, trig_[i]) = tp_[i] * ec + tq_[i] * es + ta_[i] + tb_[i] * tau;
     x(1, trig_[i]) = tpd_[i] * ec + tqd_[i] * es + tb_[i];
   }

@@ -145,5 +145,76 @@ TEST(VecMath, ValueDoesNotDependOnTheBatch) {
   EXPECT_EQ(mismatches, 0);
 }
 
+// |got − exact| in units of 2^-52·e^a: e^a·cos b and e^a·sin b are the damped phasor
+// of a mode, summed with others of its scale, so the trigonometric factor's error is
+// absolute (relative to 1), the exponential's relative.
+double phasorUnits(double got, long double exact, long double scale) {
+  return static_cast<double>(std::abs(static_cast<long double>(got) - exact) / (scale * 0x1p-52L));
+}
+
+TEST(VecExpCosSin, WithinTwoUnitsOnAModesRange) {
+  // a = −ζωτ from 0 to −40, b = ω_dτ log-uniform from 1e-3 to 2^19 rad, either sign.
+  // Bound: 2 units of 2^-52·e^a (measured 1.2: the exp within ~½ ulp, the reduction by
+  // π/2 within ½ ulp of π/4, the kernels' and the product's roundings); a reduction
+  // without π/2's third part would be off by up to 3 units at 2^19.
+  // Reference: the x87 long-double libm (glibc reduces its argument exactly).
+  std::mt19937_64 rng(15);
+  std::uniform_real_distribution<double> ua(-40.0, 0.0), ul(std::log(1e-3), std::log(0x1p19)), u(0.0, 1.0);
+  std::vector<double> a(kSamples), b(kSamples), c(kSamples), s(kSamples);
+  for (int i = 0; i < kSamples; ++i) {
+    a[i] = ua(rng);
+    b[i] = std::exp(ul(rng)) * (u(rng) < 0.5 ? -1.0 : 1.0);
+  }
+  expCosSin(a.data(), b.data(), c.data(), s.data(), kSamples);
+  double worst = 0.0;
+  for (int i = 0; i < kSamples; ++i) {
+    const long double e = std::exp(static_cast<long double>(a[i])), bl = b[i];
+    worst = std::max(worst, phasorUnits(c[i], e * std::cos(bl), e));
+    worst = std::max(worst, phasorUnits(s[i], e * std::sin(bl), e));
+  }
+  std::printf("expCosSin: worst %.2f units of 2^-52 e^a\n", worst);
+  EXPECT_LE(worst, 2.0);
+}
+
+TEST(VecExpCosSin, ExactCasesAndOutsideTheFastPathLibm) {
+  double c, s;
+  const double zero = 0.0;
+  expCosSin(&zero, &zero, &c, &s, 1);
+  EXPECT_EQ(c, 1.0);
+  EXPECT_TRUE(sameBits(s, 0.0));
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  // Beyond |a| ≤ 708 or |b| ≤ 2^19, or not finite: libm's e^a·cos b, e^a·sin b.
+  const double cases[][2] = {{-750.0, 1.0}, {-709.5, 2.0}, {710.0, 0.5}, {0.0, 1e7},  {-1.0, -3e6},
+                             {nan, 1.0},    {0.0, nan},    {-inf, 1.0},  {0.0, inf},  {1.0, 0x1p19 + 1.0}};
+  for (const auto& k : cases) {
+    expCosSin(&k[0], &k[1], &c, &s, 1);
+    const double e = std::exp(k[0]), wc = e * std::cos(k[1]), ws = e * std::sin(k[1]);
+    EXPECT_TRUE(sameBits(c, wc) || (std::isnan(c) && std::isnan(wc))) << k[0] << ", " << k[1] << ": " << c;
+    EXPECT_TRUE(sameBits(s, ws) || (std::isnan(s) && std::isnan(ws))) << k[0] << ", " << k[1] << ": " << s;
+  }
+}
+
+TEST(VecExpCosSin, ValueDoesNotDependOnTheBatch) {
+  // As for pow and tanh: alone and in batches of every length 1 … 150 at every offset.
+  std::mt19937_64 rng(16);
+  std::uniform_real_distribution<double> ua(-20.0, 0.0), ub(-2000.0, 2000.0);
+  const int n = 150;
+  std::vector<double> a(n), b(n), c1(n), s1(n), cb(n), sb(n);
+  for (int i = 0; i < n; ++i) {
+    a[i] = ua(rng);
+    b[i] = ub(rng) * std::pow(10.0, -3.0 * (i % 3));
+    expCosSin(&a[i], &b[i], &c1[i], &s1[i], 1);
+  }
+  int mismatches = 0;
+  for (int len = 1; len <= n; ++len) {
+    for (int off = 0; off + len <= n; off += len) {
+      expCosSin(&a[off], &b[off], &cb[off], &sb[off], len);
+      for (int i = off; i < off + len; ++i) mismatches += !sameBits(cb[i], c1[i]) + !sameBits(sb[i], s1[i]);
+    }
+  }
+  EXPECT_EQ(mismatches, 0);
+}
+
 }  // namespace
 }  // namespace taxidyn::vm

@@ -12,7 +12,8 @@
 //    from the ODE's own recurrence, is summed to round-off; begin() sums C_rj times
 //    those coefficients over the modes, so eval() is one polynomial per output (degree
 //    seriesOrder(), ~25). No (1 − cos)/ω² cancellation: small ω·τ loses nothing.
-//  - one exp and one sincos per mode for the others (ω·h > kSeriesMax):
+//  - one exp and one sincos per mode for the others (ω·h > kSeriesMax), vectorized
+//    across the modes (vm::expCosSin):
 //    q = e^{−ζωτ}(P cos ω_dτ + Q sin ω_dτ) + α + β·τ, where the particular solution's
 //    α, β ≤ the interval's scale / (ω·h)² cancel nothing at these ω·h.
 // eval() does not allocate (all buffers are sized in the constructor) and is const.
@@ -71,11 +72,17 @@ class IntervalResponse {
   // Σ over modes of C_rj × coefficient: pq_[k·R + r] (k ≤ N) of y, pv_[k·R + r] (k < N)
   // of ẏ. The trigonometric modes' α + β·τ is added to their first two.
   std::vector<double> pq_, pv_;
-  // Trigonometric modes, by position i in trig_: σ, ω_d; this interval's P, Q, α, β and
-  // the rate's Pd = −σP + ω_dQ, Qd = −σQ − ω_dP; ctr_ their output rows (by mode:
-  // ctr_[i·R + r]) and cp_, cq_, cpd_, cqd_ the products with P, Q, Pd, Qd (same layout).
-  std::vector<double> tsig_, twd_, tp_, tq_, ta_, tb_, tpd_, tqd_;
+  // Trigonometric modes, by position i in trig_: σ, ω_d, 1/ω², 1/ω_d; this interval's P,
+  // Q, α, β and the rate's Pd = −σP + ω_dQ, Qd = −σQ − ω_dP; ctr_ their output rows (by
+  // output: ctr_[r·mt + i]) and cp_, cq_, cpd_, cqd_ the products with P, Q, Pd, Qd
+  // (same layout).
+  std::vector<double> tsig_, twd_, tiw2_, tiwd_, tp_, tq_, ta_, tb_, tpd_, tqd_;
   std::vector<double> ctr_, cp_, cq_, cpd_, cqd_;
+  // The trigonometric modes' e^{−στ}·cos ω_dτ, e^{−στ}·sin ω_dτ at one τ (ec_, es_),
+  // from their arguments (ea_ = −στ, eb_ = ω_dτ) in one vectorized call: scratch of the
+  // const evaluations (an IntervalResponse is used by one thread at a time).
+  mutable std::vector<double> ea_, eb_, ec_, es_;
+  void phasors(double tau) const;
 };
 
 }  // namespace taxidyn::synth
