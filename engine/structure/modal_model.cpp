@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "taxidyn/common/error.hpp"
@@ -216,8 +217,9 @@ class FlexibleShiftInvert {
 // Any σ < 0 keeps K − σM definite (the rigid modes are projected out, so it need not be
 // near them); the first flexible modes of an aircraft are at ω² ~ 1–1e4 (rad/s)².
 constexpr double kShift = -0.1;
-// The banded path's split between Lanczos and the band solver, relative to λ_max: on the
-// 600-element beam Lanczos's own error grows to 1e-10 at its 25th mode (tolerance
+// The split between Lanczos's modes and the band solver's (the banded path) or the
+// refined ones (the sparse path, refineFlexible), relative to λ_max: on the 600-element
+// beam Lanczos's own error grows to 1e-10 at its 25th mode (tolerance
 // relative to the lowest), the band solver's falls below 5e-12 from the 10th
 // (~λ_max·1e-9) on, against the long-double dense solver.
 constexpr double kLanczosBelow = 1e-9;
@@ -252,6 +254,169 @@ void lowestFlexible(const Eigen::SparseMatrix<double>& Ks, const Eigen::SparseMa
     lam(i) = l(order[static_cast<size_t>(i)]);
     vec.col(i) = v.col(order[static_cast<size_t>(i)]);
   }
+}
+
+using MatL = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+
+// A·X summed in long double (A symmetric, both triangles stored: column c is row c).
+MatL productL(const Eigen::SparseMatrix<double>& A, const Eigen::MatrixXd& X) {
+  MatL Y = MatL::Zero(A.rows(), X.cols());
+  for (int c = 0; c < A.outerSize(); ++c) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(A, c); it; ++it) {
+      const long double a = it.value();
+      for (int j = 0; j < X.cols(); ++j) Y(c, j) += a * X(it.row(), j);
+    }
+  }
+  return Y;
+}
+
+// X ← X − V·((MV)ᵀX), twice (V M-orthonormal, MV = M·V): X M-orthogonal to V's columns.
+void removeSpan(const Eigen::MatrixXd& V, const Eigen::MatrixXd& MV, Eigen::MatrixXd& X) {
+  if (V.cols() == 0) return;
+  for (int pass = 0; pass < 2; ++pass) X -= V * (MV.transpose() * X);
+}
+
+// Modes closer than this (relative) are one cluster, refined as a block (Rayleigh–Ritz
+// on their common space: a near-twin pair's vectors are any M-orthonormal basis of it).
+constexpr double kTogether = 1e-4;
+// A group's shift: this far (relative) below its lowest eigenvalue (Lanczos's values
+// are within ~1e-7 of it); the next clusters join the group while its top converges
+// at least by kShare a step against the first eigenvalue above it.
+constexpr double kBelowFirst = 1e-6;
+constexpr double kShare = 0.05;
+
+// The flexible eigenpairs (lam ascending, vec's columns; from Lanczos, whose tolerance
+// is relative to the lowest mode: the error of mode j grows as λ_j/λ_1) refined so that
+// each is accurate relative to its own eigenvalue, in the way of band_eigen.cpp's
+// refinement: the modes from kLanczosBelow·λ_max up in groups of neighbouring clusters, one sparse LDLᵀ of K − σM a
+// group at σ just below its lowest eigenvalue, then steps X ← X − P(K − σM)⁻¹R with the
+// residual R = KX − MXΘ summed in long double (inverse iteration in correction form:
+// the component of a mode k outside the group shrinks by (θ − σ)/(λ_k − σ) a step, and
+// the solve's round-off is relative to the correction, not to the vector), P removing
+// the group's own span, each followed by Rayleigh–Ritz on the group in long double, the
+// iterate kept M-orthogonal to the rigid modes and to the refined modes below whose
+// components the shift would amplify. The inertia of each LDLᵀ checks that Lanczos
+// missed no eigenvalue below the group. Returns the number of factorizations.
+int refineFlexible(const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatrix<double>& M,
+                   const Eigen::MatrixXd& rigid, Eigen::VectorXd& lam, Eigen::MatrixXd& vec) {
+  const int nf = static_cast<int>(lam.size()), nr = static_cast<int>(rigid.cols());
+  Eigen::MatrixXd R = rigid;
+  for (int c = 0; c < nr; ++c) {
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int k = 0; k < c; ++k) R.col(c) -= R.col(k).dot(M * R.col(c)) * R.col(k);
+    }
+    R.col(c) /= std::sqrt(R.col(c).dot(M * R.col(c)));
+  }
+  const Eigen::MatrixXd MR = M * R;
+  auto clusterEnd = [&](int i) {
+    while (i + 1 < nf && lam(i + 1) - lam(i) <= kTogether * lam(i + 1)) ++i;
+    return i;
+  };
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+  Eigen::SparseMatrix<double> A = K - lam(0) * M;
+  ldlt.analyzePattern(A);
+  int factorizations = 0;
+  // A bound above the spectrum (within a factor 4 of λ_max, as spectrumTop): from
+  // max K_ii/M_ii (a Rayleigh quotient, ≤ λ_max) up until K − τM is negative definite.
+  double top = lam(nf - 1);
+  for (int i = 0; i < K.rows(); ++i) top = std::max(top, K.coeff(i, i) / M.coeff(i, i));
+  for (int k = 0;; ++k, top *= 4.0) {
+    if (k > 200) throw std::runtime_error("the sparse eigensolver found no upper bound of the spectrum");
+    A = K - top * M;
+    ldlt.factorize(A);
+    ++factorizations;
+    if (ldlt.info() == Eigen::Success && (ldlt.vectorD().array() < 0).count() == K.rows()) break;
+  }
+  // The modes below kLanczosBelow·λ_max stay Lanczos's: accurate relative to their own
+  // eigenvalue already, where a quotient or residual of the vector, even in long
+  // double, would lose ~1e-19·λ_max/λ to cancellation (the banded path's split).
+  int first = 0;
+  while (first < nf && lam(first) < kLanczosBelow * top) ++first;
+  for (int a = first; a < nf;) {
+    int b = clusterEnd(a);
+    double sigma = lam(a) * (1 - kBelowFirst);
+    while (b + 1 < nf) {
+      const int c = clusterEnd(b + 1);
+      // Not into the last cluster (its neighbour above is unknown), nor past kShare.
+      if (c + 1 >= nf || lam(c) - sigma > kShare * (lam(c + 1) - sigma)) break;
+      b = c;
+    }
+    const int g = b - a + 1;
+    // Factor, with exactly nr + a eigenvalues below σ (the rigid modes' and the refined
+    // ones'): if more, σ is lowered (Lanczos's λ_a high, or a missed eigenvalue just
+    // below it); if fewer, or no factorization, it moves a little.
+    bool factored = false;
+    for (int attempt = 0; attempt < 6 && !factored; ++attempt) {
+      A = K - sigma * M;
+      ldlt.factorize(A);
+      ++factorizations;
+      const Eigen::VectorXd& d = ldlt.vectorD();
+      if (ldlt.info() != Eigen::Success || !d.allFinite()) {
+        sigma *= 1 - kBelowFirst;
+        continue;
+      }
+      const int below = static_cast<int>((d.array() < 0).count());
+      if (below == nr + a) {
+        factored = true;
+      } else if (below > nr + a) {
+        sigma = a > 0 ? std::max(sigma - (lam(a) - sigma) * 10, 0.5 * (sigma + lam(a - 1))) : 0.5 * sigma;
+      } else {
+        throw std::runtime_error("the sparse eigensolver missed eigenvalues: " + std::to_string(below - nr) +
+                                 " flexible ones below ω² = " + shortest(sigma) + ", " + std::to_string(a) + " found");
+      }
+    }
+    if (!factored)
+      throw std::runtime_error("the sparse eigensolver could not factor K − σM near ω² = " + shortest(lam(a)) +
+                               " to refine modes " + std::to_string(a + nr + 1) + "–" + std::to_string(b + nr + 1));
+    // The refined modes below whose components a step would not damp by kShare.
+    int low = a;
+    while (low > 0 && lam(b) - sigma > kShare * (sigma - lam(low - 1))) --low;
+    const Eigen::MatrixXd V = vec.middleCols(low, a - low), MV = M * V;
+    Eigen::MatrixXd X = vec.middleCols(a, g);
+    Eigen::Matrix<long double, Eigen::Dynamic, 1> theta;
+    double last = std::numeric_limits<double>::infinity();
+    bool done = false;
+    for (int it = 0;; ++it) {
+      removeSpan(R, MR, X);
+      removeSpan(V, MV, X);
+      // Rayleigh–Ritz on the group's span in long double: X M-orthonormal, XᵀKX = Θ.
+      MatL KX = productL(K, X), MX = productL(M, X);
+      const MatL Xl = X.cast<long double>();
+      MatL gk = Xl.transpose() * KX, gm = Xl.transpose() * MX;
+      gk = (0.5L * (gk + gk.transpose())).eval();
+      gm = (0.5L * (gm + gm.transpose())).eval();
+      const Eigen::GeneralizedSelfAdjointEigenSolver<MatL> es(gk, gm);
+      if (es.info() != Eigen::Success)
+        throw std::runtime_error("the sparse eigensolver's refinement lost modes " + std::to_string(a + nr + 1) + "–" +
+                                 std::to_string(b + nr + 1) + " (their vectors became dependent)");
+      const MatL& C = es.eigenvectors();
+      theta = es.eigenvalues();
+      X = (Xl * C).cast<double>();
+      if (done) break;
+      if (it == 60)
+        throw std::runtime_error("the sparse eigensolver's refinement did not converge for modes " +
+                                 std::to_string(a + nr + 1) + "–" + std::to_string(b + nr + 1));
+      KX = KX * C;
+      MX = MX * C;
+      Eigen::MatrixXd r(X.rows(), g);
+      for (int j = 0; j < g; ++j) r.col(j) = (KX.col(j) - theta(j) * MX.col(j)).cast<double>();
+      Eigen::MatrixXd D = ldlt.solve(r);
+      // Off the group's span (its own components are Rayleigh–Ritz's, and near σ a
+      // step would blow them up), and off the rigid modes.
+      D -= X * (MX.cast<double>().transpose() * D);
+      removeSpan(R, MR, D);
+      double corr = 0;
+      for (int j = 0; j < g; ++j) corr = std::max(corr, D.col(j).cwiseAbs().maxCoeff() / X.col(j).cwiseAbs().maxCoeff());
+      X -= D;
+      // Converged at 1e-13, or at the round-off floor (the step stops shrinking).
+      done = corr <= 1e-13 || (corr <= 1e-10 && corr > 0.5 * last);
+      last = corr;
+    }
+    for (int j = 0; j < g; ++j) lam(a + j) = static_cast<double>(theta(j));
+    vec.middleCols(a, g) = X;
+    a = b + 1;
+  }
+  return factorizations;
 }
 
 // K and M in node order as band matrices (kd: nodeOrderBandwidth).
@@ -385,8 +550,9 @@ ModeShapes solveModes(const StickModel& s, int count, EigenSolver how) {
   if (sparse) {
     Eigen::MatrixXd vec;
     lowestFlexible(s.Ksparse(), s.Msparse(), out.phi.leftCols(nr), nm - nr, lam, vec);
-    out.phi.rightCols(nm - nr) = vec;
     refuseMechanism(s, lam(0));
+    refineFlexible(s.Ksparse(), s.Msparse(), out.phi.leftCols(nr), lam, vec);
+    out.phi.rightCols(nm - nr) = vec;
   } else if (banded) {
     std::vector<int> order;
     const int kd = nodeOrderBandwidth(s, &order);

@@ -59,6 +59,77 @@ structure::StickModel model(const std::string& config, const std::vector<std::st
   return structure::StickModel(config::loadConfig(taxidyn::testing::sourceFile(config), sets).stick);
 }
 
+// A stick model's every element split into `pieces`, the new nodes after the given ones
+// (so that the node-order bandwidth is far above kBandMax: Auto's sparse path for a
+// model of ≥ kSparseDofs DOFs); the masses, sections and the sign rule's first node
+// unchanged.
+structure::StickModel subdivided(const std::string& config, int pieces) {
+  structure::StickParams p = config::loadConfig(taxidyn::testing::sourceFile(config), {}).stick;
+  std::vector<structure::StickElement> elements;
+  for (const structure::StickElement& e : p.elements) {
+    int from = e.a;
+    for (int k = 1; k <= pieces; ++k) {
+      int to = e.b;
+      if (k < pieces) {
+        const double t = static_cast<double>(k) / pieces;
+        const structure::StickNode &na = p.nodes[e.a], &nb = p.nodes[e.b];
+        p.nodes.push_back({e.name + "." + std::to_string(k), na.x + t * (nb.x - na.x), na.y + t * (nb.y - na.y)});
+        to = static_cast<int>(p.nodes.size()) - 1;
+      }
+      structure::StickElement piece = e;
+      piece.name = e.name + "/" + std::to_string(k);
+      piece.a = from;
+      piece.b = to;
+      elements.push_back(piece);
+      from = to;
+    }
+  }
+  p.elements = std::move(elements);
+  return structure::StickModel(p);
+}
+
+// The sparse path's every flexible mode against the long-double oracle, at high rank
+// (the mode's eigenvalue up to ~1e3–1e5 times the lowest: Lanczos alone is accurate
+// relative to the lowest, ~1e-13·λ_j/λ_1): frequencies to 1e-10 relative; shapes to
+// 1e-8 of their largest entry where the eigenvalue is isolated (relative gap ≥ 1e-6 to
+// both neighbours: elsewhere the vector is any basis of the pair's space); and for every
+// mode M-orthonormality (φᵢᵀMφⱼ − δᵢⱼ, whole aircraft) to 1e-10 and the residual
+// ‖Kφ − λMφ‖∞ to 1e-9 of ‖K‖∞·‖φ‖∞. `how`: Sparse, or Auto on a model that reaches it.
+void sparseAgainstLongDouble(const std::string& name, const structure::StickModel& s, int count, EigenSolver how) {
+  const structure::ModeShapes sp = structure::solveModes(s, count, how);
+  EXPECT_EQ(sp.solver, EigenSolver::Sparse) << name;
+  ASSERT_EQ(sp.omega.size(), count) << name;
+  const Eigen::MatrixXd Kd(s.Ksparse()), Md(s.Msparse());
+  const MatL K = Kd.cast<long double>(), M = Md.cast<long double>();
+  const Eigen::GeneralizedSelfAdjointEigenSolver<MatL> es(K, M);
+  const int n = s.dofs();
+  const int nr = static_cast<int>(std::count_if(sp.kind.begin(), sp.kind.end(),
+                                                [](structure::ModeKind k) { return k != structure::ModeKind::Flexible; }));
+  const Eigen::MatrixXd G = s.symmetryFactor() * sp.phi.transpose() * Md * sp.phi;
+  const double knorm = Kd.cwiseAbs().rowwise().sum().maxCoeff();
+  double f = 0, shape = 0, ortho = 0, resid = 0;
+  int isolated = 0;
+  for (int j = nr; j < count; ++j) {
+    const long double l = es.eigenvalues()(j);
+    f = std::max(f, static_cast<double>(std::abs(sp.omega(j) / std::sqrt(l) - 1)));
+    for (int i = 0; i < count; ++i) ortho = std::max(ortho, std::abs(G(i, j) - (i == j ? 1.0 : 0.0)));
+    const Eigen::VectorXd r = Kd * sp.phi.col(j) - sp.omega(j) * sp.omega(j) * (Md * sp.phi.col(j));
+    resid = std::max(resid, r.cwiseAbs().maxCoeff() / (knorm * sp.phi.col(j).cwiseAbs().maxCoeff()));
+    const long double below = j > nr ? es.eigenvalues()(j - 1) : 0, above = j + 1 < n ? es.eigenvalues()(j + 1) : 2 * l;
+    if (std::min(l - below, above - l) < 1e-6L * l) continue;
+    ++isolated;
+    shape = std::max(shape, shapeError(s, M, es, j, sp.phi.col(j)));
+  }
+  std::printf("%s: %d DOFs, sparse, lowest %d modes (λ up to %.1e·λ_1) against long double: frequency %.1e, "
+              "shape %.1e (%d isolated), M-orthonormality %.1e, residual %.1e\n",
+              name.c_str(), n, count, static_cast<double>(es.eigenvalues()(count - 1) / es.eigenvalues()(nr)), f, shape,
+              isolated, ortho, resid);
+  EXPECT_LT(f, 1e-10) << name;
+  EXPECT_LT(shape, 1e-8) << name;
+  EXPECT_LT(ortho, 1e-10) << name;
+  EXPECT_LT(resid, 1e-9) << name;
+}
+
 // Sparse against the long-double oracle, and against the dense solver in double.
 void compare(const std::string& config, const std::vector<std::string>& sets, int count, double dense_limit) {
   const structure::StickModel s = model(config, sets);
@@ -176,6 +247,22 @@ TEST(SparseModes, TheBeamsLowestModesAreTheDenseSolversModes) {
 TEST(SparseModes, AStickModelsLowestModesAreTheDenseSolversModes) {
   compare("configs/stick-demo.toml", {}, 12, 1e-10);
   compare("configs/fighter-class-crater.toml", {}, 30, 1e-10);  // full model: bounce, pitch, roll
+}
+
+TEST(SparseModes, HighRankModesAreAccurateRelativeToTheirOwnEigenvalue) {
+  // Lanczos's tolerance is relative to the lowest mode; the refinement after it makes
+  // each mode's accuracy relative to its own (see sparseAgainstLongDouble). Explicitly
+  // sparse on the small models, up to half their modes and beyond n/4.
+  for (const char* config : {"configs/stick-demo.toml", "configs/fighter-class-crater.toml"}) {
+    const structure::StickModel s = model(config, {});
+    for (int count : {s.dofs() / 4, s.dofs() / 2}) sparseAgainstLongDouble(config, s, count, EigenSolver::Sparse);
+  }
+  // Auto on a model large enough for the sparse path: the fighter's full model with
+  // every element in 5 (≥ kSparseDofs DOFs, node-order bandwidth > kBandMax), n/4 modes.
+  const structure::StickModel big = subdivided("configs/fighter-class-crater.toml", 5);
+  ASSERT_GE(big.dofs(), structure::kSparseDofs);
+  ASSERT_GT(structure::nodeOrderBandwidth(big), structure::kBandMax);
+  sparseAgainstLongDouble("fighter-class-crater, elements in 5", big, big.dofs() / 4, EigenSolver::Auto);
 }
 
 TEST(SparseModes, AutoSolvesOnlyTheModesALargeModelsRunUses) {
