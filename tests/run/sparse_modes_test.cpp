@@ -2,12 +2,16 @@
 // and the sparse eigensolver (shift-invert Lanczos on the sparse matrices, issue 16) on
 // the lowest, against the dense solver in long double, the oracle, and in double: the lowest modes of the 12- and 120-element beams and
 // of stick models (the demo's, the fighter's full model with roll), frequencies to 1e-10
-// relative and shapes to 1e-8 of their largest entry (both under the sign rule).
+// relative and shapes to 1e-8 of their largest entry (both under the sign rule). The
+// sparse solver also at high rank (up to n/2 modes; and Auto's sparse path on stick models
+// of 400–500 DOFs, n/4 modes), where Lanczos alone is not (its error grows as λ/λ_1) and
+// the refinement after it is what meets the limits.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 
@@ -88,48 +92,6 @@ structure::StickModel subdivided(const std::string& config, int pieces) {
   return structure::StickModel(p);
 }
 
-// The sparse path's every flexible mode against the long-double oracle, at high rank
-// (the mode's eigenvalue up to ~1e3–1e5 times the lowest: Lanczos alone is accurate
-// relative to the lowest, ~1e-13·λ_j/λ_1): frequencies to 1e-10 relative; shapes to
-// 1e-8 of their largest entry where the eigenvalue is isolated (relative gap ≥ 1e-6 to
-// both neighbours: elsewhere the vector is any basis of the pair's space); and for every
-// mode M-orthonormality (φᵢᵀMφⱼ − δᵢⱼ, whole aircraft) to 1e-10 and the residual
-// ‖Kφ − λMφ‖∞ to 1e-9 of ‖K‖∞·‖φ‖∞. `how`: Sparse, or Auto on a model that reaches it.
-void sparseAgainstLongDouble(const std::string& name, const structure::StickModel& s, int count, EigenSolver how) {
-  const structure::ModeShapes sp = structure::solveModes(s, count, how);
-  EXPECT_EQ(sp.solver, EigenSolver::Sparse) << name;
-  ASSERT_EQ(sp.omega.size(), count) << name;
-  const Eigen::MatrixXd Kd(s.Ksparse()), Md(s.Msparse());
-  const MatL K = Kd.cast<long double>(), M = Md.cast<long double>();
-  const Eigen::GeneralizedSelfAdjointEigenSolver<MatL> es(K, M);
-  const int n = s.dofs();
-  const int nr = static_cast<int>(std::count_if(sp.kind.begin(), sp.kind.end(),
-                                                [](structure::ModeKind k) { return k != structure::ModeKind::Flexible; }));
-  const Eigen::MatrixXd G = s.symmetryFactor() * sp.phi.transpose() * Md * sp.phi;
-  const double knorm = Kd.cwiseAbs().rowwise().sum().maxCoeff();
-  double f = 0, shape = 0, ortho = 0, resid = 0;
-  int isolated = 0;
-  for (int j = nr; j < count; ++j) {
-    const long double l = es.eigenvalues()(j);
-    f = std::max(f, static_cast<double>(std::abs(sp.omega(j) / std::sqrt(l) - 1)));
-    for (int i = 0; i < count; ++i) ortho = std::max(ortho, std::abs(G(i, j) - (i == j ? 1.0 : 0.0)));
-    const Eigen::VectorXd r = Kd * sp.phi.col(j) - sp.omega(j) * sp.omega(j) * (Md * sp.phi.col(j));
-    resid = std::max(resid, r.cwiseAbs().maxCoeff() / (knorm * sp.phi.col(j).cwiseAbs().maxCoeff()));
-    const long double below = j > nr ? es.eigenvalues()(j - 1) : 0, above = j + 1 < n ? es.eigenvalues()(j + 1) : 2 * l;
-    if (std::min(l - below, above - l) < 1e-6L * l) continue;
-    ++isolated;
-    shape = std::max(shape, shapeError(s, M, es, j, sp.phi.col(j)));
-  }
-  std::printf("%s: %d DOFs, sparse, lowest %d modes (λ up to %.1e·λ_1) against long double: frequency %.1e, "
-              "shape %.1e (%d isolated), M-orthonormality %.1e, residual %.1e\n",
-              name.c_str(), n, count, static_cast<double>(es.eigenvalues()(count - 1) / es.eigenvalues()(nr)), f, shape,
-              isolated, ortho, resid);
-  EXPECT_LT(f, 1e-10) << name;
-  EXPECT_LT(shape, 1e-8) << name;
-  EXPECT_LT(ortho, 1e-10) << name;
-  EXPECT_LT(resid, 1e-9) << name;
-}
-
 // Sparse against the long-double oracle, and against the dense solver in double.
 void compare(const std::string& config, const std::vector<std::string>& sets, int count, double dense_limit) {
   const structure::StickModel s = model(config, sets);
@@ -156,41 +118,62 @@ void compare(const std::string& config, const std::vector<std::string>& sets, in
   EXPECT_LT(sh, 1e-8) << config << ": against the dense solver";
 }
 
-// The banded solver's every mode against the long-double oracle: frequencies to f_limit
-// relative; shapes to 1e-8 of their largest entry where the eigenvalue is isolated
-// (relative gap ≥ 1e-6), and, for every mode, M-orthonormality to 1e-10 and the residual
-// ‖Kφ − λMφ‖ to 1e-9 of ‖K‖·‖φ‖ (what fixes a cluster's vectors: any basis of its space).
+// The lowest `count` modes of `sh` (every flexible one of them) against the long-double
+// oracle: frequencies to f_limit relative; shapes to 1e-8 of their largest entry where
+// the eigenvalue is isolated (relative gap ≥ 1e-6 to both neighbours), and, for every
+// mode, M-orthonormality (φᵢᵀMφⱼ − δᵢⱼ, whole aircraft) to 1e-10 and the residual
+// ‖Kφ − λMφ‖∞ to 1e-9 of ‖K‖∞·‖φ‖∞ (what fixes a cluster's vectors: any basis of its
+// space).
+void everyModeAgainstLongDouble(const std::string& label, const structure::StickModel& s,
+                                const structure::ModeShapes& sh, int count, double f_limit) {
+  const Eigen::MatrixXd Kd(s.Ksparse()), Md(s.Msparse());  // a small model's K() and M(), exactly
+  const MatL K = Kd.cast<long double>(), M = Md.cast<long double>();
+  const Eigen::GeneralizedSelfAdjointEigenSolver<MatL> es(K, M);
+  const int n = s.dofs();
+  const int nr = static_cast<int>(std::count_if(sh.kind.begin(), sh.kind.end(),
+                                                [](structure::ModeKind k) { return k != structure::ModeKind::Flexible; }));
+  double f = 0, shape = 0, ortho = 0, resid = 0;
+  int isolated = 0;
+  const Eigen::MatrixXd G = s.symmetryFactor() * sh.phi.transpose() * Md * sh.phi;
+  const double knorm = Kd.cwiseAbs().rowwise().sum().maxCoeff();
+  for (int j = nr; j < count; ++j) {
+    const long double l = es.eigenvalues()(j);
+    f = std::max(f, static_cast<double>(std::abs(sh.omega(j) / std::sqrt(l) - 1)));
+    for (int i = 0; i < count; ++i) ortho = std::max(ortho, std::abs(G(i, j) - (i == j ? 1.0 : 0.0)));
+    const Eigen::VectorXd r = Kd * sh.phi.col(j) - sh.omega(j) * sh.omega(j) * (Md * sh.phi.col(j));
+    resid = std::max(resid, r.cwiseAbs().maxCoeff() / (knorm * sh.phi.col(j).cwiseAbs().maxCoeff()));
+    const long double below = j > nr ? es.eigenvalues()(j - 1) : 0, above = j + 1 < n ? es.eigenvalues()(j + 1) : 2 * l;
+    if (std::min(l - below, above - l) < 1e-6L * l) continue;
+    ++isolated;
+    shape = std::max(shape, shapeError(s, M, es, j, sh.phi.col(j)));
+  }
+  std::printf("%s: %d DOFs, %s, lowest %d modes (λ up to %.1e·λ_1) against long double: frequency %.1e, shape %.1e "
+              "(%d isolated), M-orthonormality %.1e, residual %.1e\n",
+              label.c_str(), n, structure::eigenSolverName(sh.solver), count,
+              static_cast<double>(es.eigenvalues()(count - 1) / es.eigenvalues()(nr)), f, shape, isolated, ortho, resid);
+  EXPECT_LT(f, f_limit) << label;
+  EXPECT_LT(shape, 1e-8) << label;
+  EXPECT_LT(ortho, 1e-10) << label;
+  EXPECT_LT(resid, 1e-9) << label;
+}
+
+// The banded solver's every mode against the long-double oracle (everyModeAgainstLongDouble).
 void bandedAgainstLongDouble(const std::string& config, const std::vector<std::string>& sets, double f_limit) {
   const structure::StickModel s = model(config, sets);
   const structure::ModeShapes b = structure::solveModes(s, 0, EigenSolver::Banded);
   ASSERT_EQ(b.omega.size(), s.dofs());
-  const MatL K = s.K().cast<long double>(), M = s.M().cast<long double>();
-  const Eigen::GeneralizedSelfAdjointEigenSolver<MatL> es(K, M);
-  const int n = s.dofs();
-  const int nr = static_cast<int>(std::count_if(b.kind.begin(), b.kind.end(),
-                                                [](structure::ModeKind k) { return k != structure::ModeKind::Flexible; }));
-  double f = 0, shape = 0, ortho = 0, resid = 0;
-  int isolated = 0;
-  const Eigen::MatrixXd G = s.symmetryFactor() * b.phi.transpose() * s.M() * b.phi;
-  const double knorm = s.K().cwiseAbs().rowwise().sum().maxCoeff();
-  for (int j = nr; j < n; ++j) {
-    const long double l = es.eigenvalues()(j);
-    f = std::max(f, static_cast<double>(std::abs(b.omega(j) / std::sqrt(l) - 1)));
-    for (int i = 0; i < n; ++i) ortho = std::max(ortho, std::abs(G(i, j) - (i == j ? 1.0 : 0.0)));
-    const Eigen::VectorXd r = s.K() * b.phi.col(j) - b.omega(j) * b.omega(j) * (s.M() * b.phi.col(j));
-    resid = std::max(resid, r.cwiseAbs().maxCoeff() / (knorm * b.phi.col(j).cwiseAbs().maxCoeff()));
-    const long double below = j > nr ? es.eigenvalues()(j - 1) : 0, above = j + 1 < n ? es.eigenvalues()(j + 1) : 2 * l;
-    if (std::min(l - below, above - l) < 1e-6L * l) continue;
-    ++isolated;
-    shape = std::max(shape, shapeError(s, M, es, j, b.phi.col(j)));
-  }
-  std::printf("%s %s: %d DOFs, banded, all modes against long double: frequency %.1e, shape %.1e (%d isolated), "
-              "M-orthonormality %.1e, residual %.1e\n",
-              config.c_str(), sets.empty() ? "" : sets[0].c_str(), n, f, shape, isolated, ortho, resid);
-  EXPECT_LT(f, f_limit) << config;
-  EXPECT_LT(shape, 1e-8) << config;
-  EXPECT_LT(ortho, 1e-10) << config;
-  EXPECT_LT(resid, 1e-9) << config;
+  everyModeAgainstLongDouble(config + (sets.empty() ? "" : " " + sets[0]), s, b, s.dofs(), f_limit);
+}
+
+// The sparse path's lowest `count` modes against the long-double oracle, at high rank
+// (eigenvalues up to 1e3–1e5 times the lowest: Lanczos alone is accurate relative to the
+// lowest mode, its error in mode j ~1e-13·λ_j/λ_1): everyModeAgainstLongDouble's limits,
+// frequencies to 1e-10. `how`: Sparse, or Auto on a model that reaches it.
+void sparseAgainstLongDouble(const std::string& label, const structure::StickModel& s, int count, EigenSolver how) {
+  const structure::ModeShapes sp = structure::solveModes(s, count, how);
+  EXPECT_EQ(sp.solver, EigenSolver::Sparse) << label;
+  ASSERT_EQ(sp.omega.size(), count) << label;
+  everyModeAgainstLongDouble(label, s, sp, count, 1e-10);
 }
 
 }  // namespace
@@ -257,12 +240,21 @@ TEST(SparseModes, HighRankModesAreAccurateRelativeToTheirOwnEigenvalue) {
     const structure::StickModel s = model(config, {});
     for (int count : {s.dofs() / 4, s.dofs() / 2}) sparseAgainstLongDouble(config, s, count, EigenSolver::Sparse);
   }
-  // Auto on a model large enough for the sparse path: the fighter's full model with
-  // every element in 5 (≥ kSparseDofs DOFs, node-order bandwidth > kBandMax), n/4 modes.
-  const structure::StickModel big = subdivided("configs/fighter-class-crater.toml", 5);
-  ASSERT_GE(big.dofs(), structure::kSparseDofs);
-  ASSERT_GT(structure::nodeOrderBandwidth(big), structure::kBandMax);
-  sparseAgainstLongDouble("fighter-class-crater, elements in 5", big, big.dofs() / 4, EigenSolver::Auto);
+  // Auto on models large enough for the sparse path (≥ kSparseDofs DOFs, node-order
+  // bandwidth > kBandMax), n/4 modes: the fighter's full model (near-twin symmetric and
+  // antisymmetric modes) with every element in 5, its half-model in 7, the demo's in 9.
+  // Lanczos alone, on the first: frequency 1.7e-10, shape 1.9e-6, residual 1.9e-10; refined,
+  // the largest frequency errors (≤ 5e-11) are the lowest modes', Lanczos's still (below
+  // kLanczosBelow·λ_max), where the oracle's own is ~1e-19·λ_max/λ_1 (λ_max/λ_1 ~ 1e9–2e10).
+  for (const auto& [config, pieces] : {std::pair{"configs/fighter-class-crater.toml", 5},
+                                       std::pair{"configs/fighter-class.toml", 7},
+                                       std::pair{"configs/stick-demo.toml", 9}}) {
+    const structure::StickModel big = subdivided(config, pieces);
+    ASSERT_GE(big.dofs(), structure::kSparseDofs) << config;
+    ASSERT_GT(structure::nodeOrderBandwidth(big), structure::kBandMax) << config;
+    sparseAgainstLongDouble(std::string(config) + ", elements in " + std::to_string(pieces), big, big.dofs() / 4,
+                            EigenSolver::Auto);
+  }
 }
 
 TEST(SparseModes, AutoSolvesOnlyTheModesALargeModelsRunUses) {
