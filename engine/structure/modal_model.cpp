@@ -549,6 +549,8 @@ ModeShapes solveModes(const StickModel& s, int count, EigenSolver how) {
   Eigen::VectorXd lam(nm - nr);
   if (sparse) {
     Eigen::MatrixXd vec;
+    // Lanczos, then each mode from kLanczosBelow·λ_max up refined relative to its own
+    // eigenvalue (Lanczos's error grows as λ/λ_1).
     lowestFlexible(s.Ksparse(), s.Msparse(), out.phi.leftCols(nr), nm - nr, lam, vec);
     refuseMechanism(s, lam(0));
     refineFlexible(s.Ksparse(), s.Msparse(), out.phi.leftCols(nr), lam, vec);

@@ -243,7 +243,8 @@ TEST(SparseModes, HighRankModesAreAccurateRelativeToTheirOwnEigenvalue) {
   // Auto on models large enough for the sparse path (≥ kSparseDofs DOFs, node-order
   // bandwidth > kBandMax), n/4 modes: the fighter's full model (near-twin symmetric and
   // antisymmetric modes) with every element in 5, its half-model in 7, the demo's in 9.
-  // Lanczos alone, on the first: frequency 1.7e-10, shape 1.9e-6, residual 1.9e-10; refined,
+  // Lanczos alone (the three in this order): frequency 1.7e-10, 1.7e-7, 8.6e-10; isolated
+  // shapes 1.9e-6, 7.7e-5, 1.3e-5; residual 1.9e-10, 4.1e-8, 3.6e-8. Refined,
   // the largest frequency errors (≤ 5e-11) are the lowest modes', Lanczos's still (below
   // kLanczosBelow·λ_max), where the oracle's own is ~1e-19·λ_max/λ_1 (λ_max/λ_1 ~ 1e9–2e10).
   for (const auto& [config, pieces] : {std::pair{"configs/fighter-class-crater.toml", 5},
