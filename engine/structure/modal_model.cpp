@@ -288,8 +288,8 @@ constexpr double kShare = 0.05;
 // The flexible eigenpairs (lam ascending, vec's columns; from Lanczos, whose tolerance
 // is relative to the lowest mode: the error of mode j grows as λ_j/λ_1) refined so that
 // each is accurate relative to its own eigenvalue, in the way of band_eigen.cpp's
-// refinement: the modes from kLanczosBelow·λ_max up in groups of neighbouring clusters, one sparse LDLᵀ of K − σM a
-// group at σ just below its lowest eigenvalue, then steps X ← X − P(K − σM)⁻¹R with the
+// refinement: the modes from kLanczosBelow·λ_max up in groups of neighbouring clusters,
+// one sparse LDLᵀ of K − σM a group at σ just below its lowest eigenvalue, then steps X ← X − P(K − σM)⁻¹R with the
 // residual R = KX − MXΘ summed in long double (inverse iteration in correction form:
 // the component of a mode k outside the group shrinks by (θ − σ)/(λ_k − σ) a step, and
 // the solve's round-off is relative to the correction, not to the vector), P removing
@@ -344,7 +344,8 @@ int refineFlexible(const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatr
     const int g = b - a + 1;
     // Factor, with exactly nr + a eigenvalues below σ (the rigid modes' and the refined
     // ones'): if more, σ is lowered (Lanczos's λ_a high, or a missed eigenvalue just
-    // below it); if fewer, or no factorization, it moves a little.
+    // below it); fewer is an error (Lanczos missed some below); a failed factorization
+    // (a zero pivot: no pivoting) moves σ a little.
     bool factored = false;
     for (int attempt = 0; attempt < 6 && !factored; ++attempt) {
       A = K - sigma * M;
@@ -371,7 +372,9 @@ int refineFlexible(const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatr
     // The refined modes below whose components a step would not damp by kShare.
     int low = a;
     while (low > 0 && lam(b) - sigma > kShare * (sigma - lam(low - 1))) --low;
-    const Eigen::MatrixXd V = vec.middleCols(low, a - low), MV = M * V;
+    Eigen::MatrixXd V = vec.middleCols(low, a - low);
+    for (int c = 0; c < V.cols(); ++c) V.col(c) /= std::sqrt(V.col(c).dot(M * V.col(c)));  // Lanczos's too
+    const Eigen::MatrixXd MV = M * V;
     Eigen::MatrixXd X = vec.middleCols(a, g);
     Eigen::Matrix<long double, Eigen::Dynamic, 1> theta;
     double last = std::numeric_limits<double>::infinity();
