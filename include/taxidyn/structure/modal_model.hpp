@@ -68,12 +68,14 @@ struct ModalModel {
 
 // How the flexible modes are solved for: every one by the dense generalized
 // eigensolver (Eigen); the lowest by shift-invert Lanczos on the sparse matrices
-// (Spectra: memory and time grow with DOFs × modes, not DOFs³); or the lowest by
-// bisection and inverse iteration on the matrices in node order when those are banded
-// (band_eigen.hpp: O(DOFs·kd²) a mode). Auto, for kSparseDofs DOFs or more: banded when
-// the node-ordered bandwidth is at most kBandMax, however few modes are wanted (Lanczos
-// alone loses accuracy with the mode's rank: ~ε·λ/λ_1), else sparse when only a few of
-// many are wanted (count ≤ DOFs / 4), else dense; below kSparseDofs dense.
+// (Spectra: memory and time grow with DOFs × modes, not DOFs³), the higher of them then
+// refined relative to their own eigenvalue (Lanczos alone loses accuracy with the mode's
+// rank, ~ε·λ/λ_1: inverse iteration with a sparse LDLᵀ of K − σM a group of modes); or
+// the lowest by bisection and inverse iteration on the matrices in node order when
+// those are banded (band_eigen.hpp: O(DOFs·kd²) a mode). Auto, for kSparseDofs DOFs or
+// more: banded when the node-ordered bandwidth is at most kBandMax, however few modes
+// are wanted, else sparse when only a few of many are wanted (count ≤ DOFs / 4), else
+// dense; below kSparseDofs dense.
 enum class EigenSolver { Auto, Dense, Sparse, Banded };
 // "auto", "dense", "sparse", "banded".
 const char* eigenSolverName(EigenSolver how);
