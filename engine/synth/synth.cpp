@@ -270,11 +270,12 @@ using V4 = double __attribute__((vector_size(4 * sizeof(double))));
 // forces f of the new sample from its ni inputs u (summed in input order from 0, the
 // bits of forcesOfSample), then [q v] ← A·[q v] + B0·f0 + B1·f, and with a row the new
 // q, q̇ and q̈ (the modal equation under f) written to it. c, p: the block's coefficients
-// and participation, lane stride L; r: the block's place in the row, rows of stride m.
+// and participation, lane stride L; row (with Row) the row, of stride m, j the block's
+// first mode in it.
 template <typename T, bool Row>
 [[gnu::always_inline]] inline void stepLanes(int ni, int m, const double* __restrict cb, const double* __restrict pb,
                                              const double* __restrict u, T& q, T& v, const T& f0, T& f,
-                                             double* __restrict r) {
+                                             double* __restrict row, int j) {
   constexpr int L = kLanes;
   auto ld = [](const double* a) {
     if constexpr (std::is_same_v<T, double>) {
@@ -297,6 +298,7 @@ template <typename T, bool Row>
   q = qn;
   v = vn;
   if (Row) {
+    double* r = row + j;
     st(r, qn);
     st(r + m, vn);
     T a;
@@ -324,8 +326,8 @@ template <bool Row0, bool Row1, bool Two>
     const double* pb = p + static_cast<size_t>(b) * ni * L;
     const int j = b * L;
     V4 x0 = load4(q + j), x1 = load4(v + j), g0 = load4(f0 + j), g1, g2;
-    stepLanes<V4, Row0>(ni, m, cb, pb, u0, x0, x1, g0, g1, r0 + j);
-    if (Two) stepLanes<V4, Row1>(ni, m, cb, pb, u1, x0, x1, g1, g2, r1 + j);
+    stepLanes<V4, Row0>(ni, m, cb, pb, u0, x0, x1, g0, g1, r0, j);
+    if (Two) stepLanes<V4, Row1>(ni, m, cb, pb, u1, x0, x1, g1, g2, r1, j);
     store4(f0 + j, Two ? g2 : g1);
     store4(q + j, x0);
     store4(v + j, x1);
@@ -335,8 +337,8 @@ template <bool Row0, bool Row1, bool Two>
     const double* cb = c + static_cast<size_t>(nb - 1) * kStepCoefficients * L + (j - full * L);
     const double* pb = p + static_cast<size_t>(nb - 1) * ni * L + (j - full * L);
     double x0 = q[j], x1 = v[j], g1, g2;
-    stepLanes<double, Row0>(ni, m, cb, pb, u0, x0, x1, f0[j], g1, r0 + j);
-    if (Two) stepLanes<double, Row1>(ni, m, cb, pb, u1, x0, x1, g1, g2, r1 + j);
+    stepLanes<double, Row0>(ni, m, cb, pb, u0, x0, x1, f0[j], g1, r0, j);
+    if (Two) stepLanes<double, Row1>(ni, m, cb, pb, u1, x0, x1, g1, g2, r1, j);
     f0[j] = Two ? g2 : g1;
     q[j] = x0;
     v[j] = x1;
