@@ -165,8 +165,8 @@ void expCosSinFast(const double* a, const double* b, double* c, double* s, int n
   constexpr double invpio2 = 6.36619772367581382433e-01, pio2_1 = 1.57079632673412561417e+00,
                    pio2_2 = 6.07710050630396597660e-11, pio2_2t = 2.02226624879595063154e-21;
   for (int i = 0; i < n; ++i) {
-    const double ai = a[i], bi = b[i];
-    const bool ok = (std::abs(ai) <= 708.0) & (std::abs(bi) <= 0x1p19);  // false for NaN
+    const double ai = a[i], bi = b[i], aa = std::abs(ai), ab = std::abs(bi);
+    const bool ok = (aa <= 708.0) & (ab <= 0x1p19);  // false for NaN
     const double av = ok ? ai : 0.0, bv = ok ? bi : 0.0;
     const double t = bv * invpio2 + kShifter;  // 0x1.8p52 + k, k = round(b·2/π)
     const double k = t - kShifter;
