@@ -731,7 +731,7 @@ AnalysisParams readAnalysis(TableReader& root, int dofs, const timehist::MotionP
   std::sort(picked.begin(), picked.end());
   for (std::size_t i : picked) a.stop_on.push_back(stops[i]);
   const bool iterative = a.method == Method::Iterative;
-  for (const char* key : {"iteration_tolerance", "max_iterations", "nonconvergence"}) {
+  for (const char* key : {"iteration_tolerance", "max_iterations", "nonconvergence", "iteration_window", "anderson_depth"}) {
     if (!iterative && r.has(key))
       r.fail(key, r.seen(key, 0.0), "only with method = \"iterative\"");
   }
@@ -742,6 +742,9 @@ AnalysisParams readAnalysis(TableReader& root, int dofs, const timehist::MotionP
              "a relative tolerance 1e-13 <= iteration_tolerance < 0.1 (of the static strut force)");
     a.max_iterations = r.integer("max_iterations", 1, 1000, "an iteration count", a.max_iterations);
     a.stop_unconverged = r.choice("nonconvergence", {"stop", "warn"}, 0) == 0;
+    a.iteration_window =
+        r.integer("iteration_window", 16, kMaxWindow, "a window length in samples", a.iteration_window);
+    a.anderson_depth = r.integer("anderson_depth", 0, 50, "a count of past passes (0: none)", a.anderson_depth);
     if (a.fd_stride != 1)
       r.fail("fd_dt", r.seen("fd_dt", a.fd_dt),
              "fd_dt = dt with method = \"iterative\" (the time history sees the synthesis at every step)");
@@ -749,6 +752,16 @@ AnalysisParams readAnalysis(TableReader& root, int dofs, const timehist::MotionP
   if (r.has("decoupling_estimate") && a.method != Method::Hybrid)
     r.fail("decoupling_estimate", r.seen("decoupling_estimate", 0.0), "only with method = \"hybrid\"");
   a.decoupling_estimate = r.boolean("decoupling_estimate", a.decoupling_estimate) && a.method == Method::Hybrid;
+  if (r.has("quasi_static_above") && a.method == Method::TimeHistory)
+    r.fail("quasi_static_above", r.seen("quasi_static_above", 0.0),
+           "only with method = \"iterative\" or \"hybrid\" (the higher modes' coupling)");
+  a.quasi_static_above = r.real("quasi_static_above", {Sign::Positive, "1/time"}, 0.5 / a.dt);
+  // Below the sample grid's Nyquist frequency a mode's response to the held forces is not
+  // its static one: it would be wrong, and (its rate answering at once to the forces' slope)
+  // could keep the passes from converging.
+  if (a.quasi_static_above < 0.5 / a.dt * (1.0 - 1e-12))
+    r.fail("quasi_static_above", r.seen("quasi_static_above", a.quasi_static_above),
+           "at least the Nyquist frequency 1/(2·dt) = " + shortest(0.5 / a.dt) + " [1/time]");
   r.finish();
   return a;
 }

@@ -9,7 +9,9 @@
 #include <cmath>
 #include <iterator>
 #include <limits>
+#include <numbers>
 
+#include "taxidyn/common/anderson.hpp"
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
 #include "taxidyn/common/text.hpp"
@@ -383,11 +385,16 @@ Simulation::Simulation(const Model& model)
   if (hybrid_) backend_ = chooseBackend(cfg.analysis.synth, load_modes_, ng, loads_.channels(), cfg.analysis);
   a_ = cfg.analysis;
   a_.tolerance = toleranceInUse(a_);
+  if (!(a_.quasi_static_above > 0)) a_.quasi_static_above = 0.5 / a_.dt;  // the Nyquist frequency
   if (a_.window == 0) a_.window = hybrid_ && backend_ != synth::Backend::Recurrence ? kFftWindow : kShortWindow;
   const int w = a_.window;
   const int pl = load_modes_.modes();
   modal_ = stream::Chunk(w, 3 * th_.modes(), cfg.analysis.dt);
   gear_ = stream::Chunk(w, 4 * ng, cfg.analysis.dt);
+  if (cfg.analysis.method == config::Method::Iterative && a_.iteration_window < w) {
+    modal_it_ = stream::Chunk(a_.iteration_window, modal_.columns(), cfg.analysis.dt);
+    gear_it_ = stream::Chunk(a_.iteration_window, gear_.columns(), cfg.analysis.dt);
+  }
   out_ = stream::Chunk(w, static_cast<int>(names_.size()), cfg.analysis.dt);
   std::vector<double> loads0;
   fs0_ = th_.staticStrutForces();
@@ -440,8 +447,13 @@ Simulation::Simulation(const Model& model)
     // at every evaluation.
     const auto between = iterative_ ? synth::BetweenSamples::Exact : synth::BetweenSamples::Hermite;
     hi_ = std::make_unique<synth::HigherModes>(load_modes_.omega.tail(m_hi), load_modes_.zeta.tail(m_hi),
-                                               load_modes_.gen_mass.tail(m_hi), part, rows, cfg.analysis.dt, w,
-                                               between);
+                                               load_modes_.gen_mass.tail(m_hi), part, rows, cfg.analysis.dt,
+                                               iterative_ ? std::min(a_.iteration_window, w) : w, between,
+                                               2.0 * std::numbers::pi * a_.quasi_static_above);
+    if (hi_->quasiStaticModes() > 0)
+      spdlog::info("coupling: {} higher modes exact, {} above {} [1/time] by their static flexibility "
+                   "(analysis.quasi_static_above)",
+                   hi_->dynamicModes(), hi_->quasiStaticModes(), shortest(a_.quasi_static_above));
     hu_ = stream::Chunk(w, ni, cfg.analysis.dt);
     hu_last_ = hu_;
     // A window's steps: rarely more than one per sample (the steps grow past dt but for
@@ -455,6 +467,16 @@ Simulation::Simulation(const Model& model)
       // A gear without a static load (lifted off) is measured against the largest one.
       const double big = *std::max_element(scale_.begin(), scale_.end());
       for (double& sc : scale_) sc = std::max(sc, 1e-3 * big);
+      const int depth = a_.anderson_depth;
+      if (depth > 0 && m_hi > 0) {
+        const int span = std::min(a_.iteration_window, w);
+        mix_ = std::make_unique<Anderson>(span * ng, depth);
+        mix_w_.resize(static_cast<size_t>(span) * ng);
+        for (int i = 0; i < span; ++i)
+          for (int g = 0; g < ng; ++g) mix_w_[static_cast<size_t>(i) * ng + g] = 1.0 / scale_[g];
+        mix_x_.assign(mix_w_.size(), 0.0);
+        mix_g_.assign(mix_w_.size(), 0.0);
+      }
     } else {
       shadow_ = std::make_unique<timehist::TimeHistory>(th_modes_, cfg.gears, model.statics, model.tracks, cfg.motion,
                                                         cfg.analysis.dt, integratorParams(cfg.analysis), cfg.lift);
@@ -617,6 +639,30 @@ void Simulation::strutInputs(const stream::Chunk& gear, stream::Chunk& u) const 
 }
 
 void Simulation::iterate(SimulationState& st, int rows, timehist::RowSelection sel) {
+  // The passes run over iteration windows (analysis.iteration_window samples), each
+  // converged before the next: a pass sees the coupling over a shorter span, so fewer
+  // are needed, and the synthesis still takes the whole window.
+  const int sub = std::min(a_.iteration_window, rows);
+  if (sub >= rows) {
+    iterateSpan(st, rows, sel, modal_, gear_);
+    return;
+  }
+  const long first = st.th.step;
+  for (int off = 0; off < rows; off += sub) {
+    const int n = std::min(sub, rows - off);
+    iterateSpan(st, n, sel, modal_it_, gear_it_);
+    modal_.data.middleRows(off, n) = modal_it_.data.topRows(n);
+    gear_.data.middleRows(off, n) = gear_it_.data.topRows(n);
+  }
+  for (stream::Chunk* ch : {&modal_, &gear_}) {
+    ch->first_step = first;
+    ch->rows = rows;
+    ch->dt = modal_it_.dt;
+  }
+}
+
+void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelection sel, stream::Chunk& modal,
+                             stream::Chunk& gear) {
   CouplingState& c = st.coupling;
   const int ng = static_cast<int>(fs0_.size());
   th_start_ = st.th;
@@ -645,14 +691,29 @@ void Simulation::iterate(SimulationState& st, int rows, timehist::RowSelection s
     th_.recordSteps(pass == 2 ? &steps_ : nullptr);
     th_.replaySteps(pass > 2 ? &steps_ : nullptr);
     hi_->setWindow(c.hi, hu_);
-    th_.process(st.th, rows, modal_, gear_, sel);
+    th_.process(st.th, rows, modal, gear, sel);
     std::swap(hu_, hu_last_);
-    strutInputs(gear_, hu_);
+    strutInputs(gear, hu_);
     change = 0.0;
     for (int i = 0; i < rows; ++i) {
       for (int g = 0; g < ng; ++g) change = std::max(change, std::abs(hu_.data(i, g) - hu_last_.data(i, g)) / scale_[g]);
     }
     if (change <= a_.iteration_tolerance || hi_->modes() == 0) break;
+    if (pass < most && mix_) {
+      // The next pass's input: Anderson's mix of the passes so far (the residual weighed
+      // as the change is, per gear against its scale); the lift's column stays exact.
+      if (pass == 1) mix_->reset(rows * ng, mix_w_.data());
+      for (int i = 0; i < rows; ++i) {
+        for (int g = 0; g < ng; ++g) {
+          mix_x_[static_cast<size_t>(i) * ng + g] = hu_last_.data(i, g);
+          mix_g_[static_cast<size_t>(i) * ng + g] = hu_.data(i, g);
+        }
+      }
+      mix_->step(mix_x_.data(), mix_g_.data(), mix_g_.data());
+      for (int i = 0; i < rows; ++i) {
+        for (int g = 0; g < ng; ++g) hu_.data(i, g) = mix_g_[static_cast<size_t>(i) * ng + g];
+      }
+    }
     if (pass == most) {
       const double t0 = hu_.time(0), t1 = hu_.time(rows - 1);
       const std::string what = "iterative hybrid: the window t = " + shortest(t0) + " … " + shortest(t1) +

@@ -1,23 +1,70 @@
 #include "taxidyn/synth/higher_modes.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include "taxidyn/common/hermite.hpp"
 
 namespace taxidyn::synth {
 
+HigherModes::Split HigherModes::split(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta,
+                                      const Eigen::VectorXd& gen_mass, const Eigen::MatrixXd& participation,
+                                      const Eigen::MatrixXd& rows, double above) {
+  const Eigen::Index m = omega.size();
+  if (zeta.size() != m || gen_mass.size() != m || participation.rows() != m || rows.cols() != m)
+    throw std::invalid_argument("HigherModes: participation and rows must have one row/column per mode");
+  if (!(above > 0)) throw std::invalid_argument("HigherModes: quasi_static_above must be positive");
+  std::vector<Eigen::Index> dyn;
+  Split s;
+  s.flex = Eigen::MatrixXd::Zero(rows.rows(), participation.cols());
+  for (Eigen::Index j = 0; j < m; ++j) {
+    if (!(omega(j) > above)) {
+      dyn.push_back(j);
+      continue;
+    }
+    // Static flexibility of mode j at the attachments per unit input: rows·part/(ω²M).
+    const double k = omega(j) * omega(j) * gen_mass(j);
+    if (!(k > 0) || !std::isfinite(k)) throw std::invalid_argument("HigherModes: a mode's stiffness is not finite");
+    s.flex += rows.col(j) * participation.row(j) / k;
+    ++s.quasi_static;
+  }
+  const auto n = static_cast<Eigen::Index>(dyn.size());
+  s.omega.resize(n);
+  s.zeta.resize(n);
+  s.mass.resize(n);
+  s.part.resize(n, participation.cols());
+  s.rows.resize(rows.rows(), n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Index j = dyn[static_cast<size_t>(i)];
+    s.omega(i) = omega(j);
+    s.zeta(i) = zeta(j);
+    s.mass(i) = gen_mass(j);
+    s.part.row(i) = participation.row(j);
+    s.rows.col(i) = rows.col(j);
+  }
+  return s;
+}
+
 HigherModes::HigherModes(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta,
                          const Eigen::VectorXd& gen_mass, const Eigen::MatrixXd& participation,
-                         const Eigen::MatrixXd& rows, double dt, int window, BetweenSamples between)
-    : m_(static_cast<int>(omega.size())),
-      ng_(static_cast<int>(rows.rows())),
+                         const Eigen::MatrixXd& rows, double dt, int window, BetweenSamples between,
+                         double quasi_static_above)
+    : HigherModes(split(omega, zeta, gen_mass, participation, rows, quasi_static_above), dt, window, between) {}
+
+HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
+    : m_(static_cast<int>(s.omega.size())),
+      ng_(static_cast<int>(s.rows.rows())),
+      n_qs_(s.quasi_static),
       dt_(dt),
-      part_(participation),
-      rows_(rows),
-      ir_(omega, zeta, gen_mass, rows, dt) {
-  if (participation.rows() != m_ || rows.cols() != m_)
-    throw std::invalid_argument("HigherModes: participation and rows must have one row/column per mode");
+      flex_(std::move(s.flex)),
+      part_(std::move(s.part)),
+      rows_(std::move(s.rows)),
+      ir_(s.omega, s.zeta, s.mass, rows_, dt, part_) {
+  const Eigen::VectorXd &omega = s.omega, &zeta = s.zeta, &gen_mass = s.mass;
+  const Eigen::MatrixXd& participation = part_;
+  const Eigen::MatrixXd& rows = rows_;
   if (window < 1) throw std::invalid_argument("HigherModes: window must be at least 1 sample");
   for (int j = 0; j < m_; ++j) rec_.push_back(discretize(omega(j), zeta(j), gen_mass(j), dt));
   for (std::vector<double>& c : coef_) c.resize(m_);
@@ -32,7 +79,13 @@ HigherModes::HigherModes(const Eigen::VectorXd& omega, const Eigen::VectorXd& ze
     for (int j = 0; j < m_; ++j) r2[2 * j] = r2[2 * j + 1] = rows(g, j);
   }
   u_.setZero(window + 2, participation.cols());
-  for (Eigen::MatrixXd* x : {&start_x_, &cur_x_, &snap_x_}) x->setZero(2, m_);
+  cur_x_.setZero(2, m_);
+  if (between == BetweenSamples::Exact) {
+    // Samples n0 − 1 … n0 + window + 1: the window's, the next window's first, and the
+    // one after (the interval the time history may end in).
+    cache_rows_ = window + 3;
+    xs_.assign(static_cast<size_t>(cache_rows_) * 2 * m_, 0.0);
+  }
   f0_.setZero(m_);
   f1_.setZero(m_);
   between_ = between;
@@ -66,16 +119,19 @@ void HigherModes::setWindow(const HigherModesState& st, const stream::Chunk& u) 
   } else {
     u_.row(rows + 1) = u_.row(rows);
   }
-  start_x_ = st.x;
   cur_x_ = st.x;
-  snap_x_ = st.x;
-  cur_k_ = snap_k_ = n0_ - 1;
+  cur_k_ = n0_ - 1;
   has_begun_ = false;
-  if (between_ == BetweenSamples::Hermite) sweep();
+  if (between_ == BetweenSamples::Hermite) {
+    sweep();
+  } else {
+    std::copy(st.x.data(), st.x.data() + 2 * m_, xs_.data());
+    cached_ = 1;
+  }
 }
 
 void HigherModes::sweep() {
-  // From sample n0 − 1 to n0 + rows + 1, as moveTo() steps (the same states): the time
+  // From sample n0 − 1 to n0 + rows + 1, as stateAt() steps (the same states): the time
   // history ends on sample n0 + rows, the next window's first, and may evaluate there.
   modalForce(cur_k_, f0_);
   for (int r = 0;; ++r) {
@@ -87,7 +143,7 @@ void HigherModes::sweep() {
     if (r == rows_in_) last_x_ = cur_x_;  // sample n0 + rows − 1
     if (r == rows_in_ + 2) break;
     modalForce(cur_k_ + 1, f1_);
-    step(cur_x_, step_x_);
+    step(cur_x_.data(), step_x_.data());
     cur_x_.swap(step_x_);
     f0_.swap(f1_);
     ++cur_k_;
@@ -99,8 +155,8 @@ void HigherModes::commit(HigherModesState& st) {
   if (between_ == BetweenSamples::Hermite) {
     st.x = last_x_;
   } else {
-    moveTo(n0_ + rows_in_ - 1);
-    st.x = cur_x_;
+    const double* x = stateAt(n0_ + rows_in_ - 1);
+    std::copy(x, x + 2 * m_, st.x.data());
   }
   st.u = u_.row(rows_in_).transpose();
 }
@@ -125,25 +181,35 @@ void HigherModes::modalForce(long k, Eigen::VectorXd& f) const {
   }
 }
 
-void HigherModes::moveTo(long k) {
-  if (k < cur_k_) {
-    if (k < snap_k_) {
-      // Not asked for by the contract of from(); recomputed from the window's start.
-      cur_x_ = start_x_;
-      cur_k_ = n0_ - 1;
-    } else {
-      cur_x_ = snap_x_;
-      cur_k_ = snap_k_;
+const double* HigherModes::stateAt(long k) {
+  const long r = k - (n0_ - 1);  // ≥ 0: at() keeps k in the window
+  if (r < cached_) return xs_.data() + static_cast<size_t>(r) * 2 * m_;
+  // Each sample's state is stepped once a window and kept: the time history comes back
+  // to earlier samples (a rejected step, the dense output at the samples a step covers).
+  if (cached_ < cache_rows_) {
+    modalForce(n0_ - 1 + cached_ - 1, f0_);
+    for (; cached_ <= r && cached_ < cache_rows_; ++cached_) {
+      const double* x = xs_.data() + static_cast<size_t>(cached_ - 1) * 2 * m_;
+      double* o = xs_.data() + static_cast<size_t>(cached_) * 2 * m_;
+      modalForce(n0_ - 1 + cached_, f1_);
+      step(x, o);
+      f0_.swap(f1_);
     }
+    if (r < cached_) return xs_.data() + static_cast<size_t>(r) * 2 * m_;
   }
-  if (cur_k_ < k) modalForce(cur_k_, f0_);
+  // Past the kept samples (not asked for by the time history): from the last of them.
+  const double* last = xs_.data() + static_cast<size_t>(cached_ - 1) * 2 * m_;
+  std::copy(last, last + 2 * m_, cur_x_.data());
+  cur_k_ = n0_ - 1 + cached_ - 1;
+  modalForce(cur_k_, f0_);
   while (cur_k_ < k) {
     modalForce(cur_k_ + 1, f1_);
-    step(cur_x_, step_x_);
+    step(cur_x_.data(), step_x_.data());
     cur_x_.swap(step_x_);
     f0_.swap(f1_);
     ++cur_k_;
   }
+  return cur_x_.data();
 }
 
 namespace {
@@ -193,33 +259,52 @@ void HigherModes::project(const Eigen::MatrixXd& x, Eigen::VectorXd& w, Eigen::V
   for (int g = 0; g < ng_; ++g) projectKernel(m_, rows2_.data() + static_cast<size_t>(g) * 2 * m_, x.data(), w(g), wd(g));
 }
 
-void HigherModes::step(const Eigen::MatrixXd& x, Eigen::MatrixXd& out) const {
+void HigherModes::step(const double* x, double* out) const {
   const double* c[8];
   for (int i = 0; i < 8; ++i) c[i] = coef_[i].data();
-  stepKernel(m_, c, f0_.data(), f1_.data(), x.data(), out.data());
+  stepKernel(m_, c, f0_.data(), f1_.data(), x, out);
 }
 
-void HigherModes::from(double t) {
-  if (between_ == BetweenSamples::Hermite) return;  // the window's samples are known
-  double tau;
-  const long k = std::max(interval(t, tau), n0_ - 1);
-  moveTo(k);
-  snap_x_ = cur_x_;
-  snap_k_ = cur_k_;
+void HigherModes::from(double) {
+  // Nothing to do: the window's sample states are kept as they are first reached.
+}
+
+void HigherModes::addQuasiStatic(long k, double tau, double* w, double* wd) const {
+  // The held inputs of interval k (rows beyond the extrapolated one hold it, as
+  // modalForce() does), at τ.
+  const long r0 = std::min<long>(k - (n0_ - 1), rows_in_ + 1), r1 = std::min<long>(r0 + 1, rows_in_ + 1);
+  const int ni = static_cast<int>(flex_.cols());
+  const double a = tau / dt_;
+  for (int g = 0; g < ng_; ++g) {
+    double y = 0.0, yd = 0.0;
+    for (int i = 0; i < ni; ++i) {
+      const double u0 = u_(r0, i), du = u_(r1, i) - u0;
+      y += flex_(g, i) * (u0 + a * du);
+      yd += flex_(g, i) * du;
+    }
+    w[g] += y;
+    wd[g] += yd / dt_;
+  }
 }
 
 void HigherModes::at(double t, double* w, double* wd) {
+  double tau;
+  long k = interval(t, tau);
+  if (k < n0_ - 1) k = n0_ - 1, tau = t - static_cast<double>(k) * dt_;
+  // Hermite: past the interval after the window's (not asked for by the time history,
+  // which ends on the next window's first sample), that interval's cubic, extended.
+  if (between_ == BetweenSamples::Hermite && k > n0_ + rows_in_)
+    k = n0_ + rows_in_, tau = t - static_cast<double>(k) * dt_;
+  dynamicAt(k, tau, w, wd);
+  if (n_qs_ > 0) addQuasiStatic(k, tau, w, wd);
+}
+
+void HigherModes::dynamicAt(long k, double tau, double* w, double* wd) {
   if (m_ == 0) {
     for (int g = 0; g < ng_; ++g) w[g] = wd[g] = 0.0;
     return;
   }
-  double tau;
-  long k = interval(t, tau);
-  if (k < n0_ - 1) k = n0_ - 1, tau = t - static_cast<double>(k) * dt_;
   if (between_ == BetweenSamples::Hermite) {
-    // Past the interval after the window's (not asked for by the time history, which
-    // ends on the next window's first sample): that interval's cubic, extended.
-    if (k > n0_ + rows_in_) k = n0_ + rows_in_, tau = t - static_cast<double>(k) * dt_;
     const long r = k - (n0_ - 1);
     for (int g = 0; g < ng_; ++g) {
       const HermiteValue v = hermite(tau, 0.0, dt_, samples_(r, g), samples_(r + 1, g), samples_(r, ng_ + g),
@@ -229,19 +314,18 @@ void HigherModes::at(double t, double* w, double* wd) {
     }
     return;
   }
-  moveTo(k);
+  const double* x = stateAt(k);
   if (std::abs(tau) <= 1e-9 * dt_) {
     // On a sample: the state there.
-    for (int g = 0; g < ng_; ++g) {
-      w[g] = rows_.row(g).dot(cur_x_.row(0));
-      wd[g] = rows_.row(g).dot(cur_x_.row(1));
-    }
+    for (int g = 0; g < ng_; ++g)
+      projectKernel(m_, rows2_.data() + static_cast<size_t>(g) * 2 * m_, x, w[g], wd[g]);
     return;
   }
   if (!has_begun_ || begun_ != k) {
-    modalForce(k, f0_);
-    modalForce(k + 1, f1_);
-    ir_.begin(cur_x_, f0_, f1_);
+    // The inputs at k and k + 1 (rows beyond the extrapolated one hold it, as in
+    // modalForce()).
+    const long r0 = std::min<long>(k - (n0_ - 1), rows_in_ + 1), r1 = std::min<long>(r0 + 1, rows_in_ + 1);
+    ir_.beginInputs(x, &u_(r0, 0), &u_(r1, 0));
     begun_ = k;
     has_begun_ = true;
   }

@@ -1,5 +1,6 @@
 #include "taxidyn/synth/interval_response.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -61,7 +62,8 @@ double dotPair(int n, const double* __restrict a, const double* __restrict x, co
 }  // namespace
 
 IntervalResponse::IntervalResponse(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta,
-                                   const Eigen::VectorXd& gen_mass, const Eigen::MatrixXd& out_rows, double h)
+                                   const Eigen::VectorXd& gen_mass, const Eigen::MatrixXd& out_rows, double h,
+                                   const Eigen::MatrixXd& participation)
     : m_(static_cast<int>(omega.size())), r_(static_cast<int>(out_rows.rows())), h_(h) {
   if (!(h > 0.0) || !std::isfinite(h)) invalid("the interval h must be positive and finite");
   if (zeta.size() != m_ || gen_mass.size() != m_)
@@ -70,10 +72,15 @@ IntervalResponse::IntervalResponse(const Eigen::VectorXd& omega, const Eigen::Ve
     invalid("out_rows must have one column per mode (" + std::to_string(m_) + "), has " +
             std::to_string(out_rows.cols()));
   if (!out_rows.allFinite()) invalid("out_rows must be finite");
+  if (participation.size() > 0 && participation.rows() != m_)
+    invalid("participation must have one row per mode (" + std::to_string(m_) + "), has " +
+            std::to_string(participation.rows()));
+  if (!participation.allFinite()) invalid("participation must be finite");
+  part_ = participation.size() > 0 ? participation : Eigen::MatrixXd(m_, 0);
   omega_ = omega;
   sigma_.resize(m_);
   minv_.resize(m_);
-  double wh_max = 0.0;
+  std::vector<int> deg(m_, 0);
   for (int j = 0; j < m_; ++j) {
     const double w = omega(j), z = zeta(j), M = gen_mass(j);
     if (!(w >= 0.0) || !std::isfinite(w)) invalid("mode " + std::to_string(j) + ": omega must be ≥ 0 and finite");
@@ -86,97 +93,109 @@ IntervalResponse::IntervalResponse(const Eigen::VectorXd& omega, const Eigen::Ve
     const double wh = w * h;
     if (wh <= kSeriesMax) {
       ser_.push_back(j);
-      wh_max = std::max(wh_max, wh);
+      deg[j] = seriesDegree(wh);
     } else {
       trig_.push_back(j);
     }
   }
-  nser_ = seriesDegree(wh_max);
-  const int ms = static_cast<int>(ser_.size()), mt = static_cast<int>(trig_.size());
-  csr_.resize(static_cast<size_t>(ms) * r_);
-  su2_.resize(ms);
-  sw2_.resize(ms);
-  a0h2_.resize(ms);
-  a1h3_.resize(ms);
-  for (int i = 0; i < ms; ++i) {
-    const int j = ser_[i];
-    for (int r = 0; r < r_; ++r) csr_[static_cast<size_t>(r) * ms + i] = out_rows(r, j);
-    su2_[i] = 2.0 * sigma_(j) * h;
-    sw2_[i] = (omega(j) * h) * (omega(j) * h);
+  // Series modes by degree, highest first (ties in mode order): the modes of degree ≥ k
+  // are a prefix.
+  std::stable_sort(ser_.begin(), ser_.end(), [&](int a, int b) { return deg[a] > deg[b]; });
+  const int ms = static_cast<int>(ser_.size()), mt = static_cast<int>(trig_.size()), R = r_;
+  const int ni = static_cast<int>(part_.cols());
+  nser_ = ms > 0 ? deg[ser_[0]] : 3;
+  const int N = nser_;
+  cnt_.assign(N + 1, 0);
+  off_.assign(N + 2, 0);
+  for (int k = 0; k <= N; ++k) {
+    while (cnt_[k] < ms && deg[ser_[cnt_[k]]] >= k) ++cnt_[k];
+    off_[k + 1] = off_[k] + cnt_[k];
   }
-  coef_.assign(static_cast<size_t>(ms) * (nser_ + 1), 0.0);
-  pq_.assign(static_cast<size_t>(nser_ + 1) * r_, 0.0);
-  pv_.assign(static_cast<size_t>(nser_) * r_, 0.0);
-  for (std::vector<double>* v : {&tsig_, &twd_, &tp_, &tq_, &ta_, &tb_, &tpd_, &tqd_, &tiw2_, &tiwd_, &ea_, &eb_, &ec_, &es_})
+  const size_t terms = static_cast<size_t>(off_[N + 1]);
+  for (std::vector<double>* v : {&wq_, &wv_, &wf0_, &wf1_}) v->assign(terms * R, 0.0);
+  abcd_.assign(terms * 4, 0.0);
+  uf0_.assign(static_cast<size_t>(N + 1) * R * ni, 0.0);
+  uf1_.assign(static_cast<size_t>(N + 1) * R * ni, 0.0);
+  // A, B, C, D of each mode: the recurrence of the coefficients (below) run on unit
+  // initial values, one at a time.
+  std::vector<double> d(static_cast<size_t>(N + 1));
+  for (int i = 0; i < ms; ++i) {
+    const int j = ser_[i], Ni = deg[j];
+    const double u2 = 2.0 * sigma_(j) * h, w2 = (omega(j) * h) * (omega(j) * h), hm = h * h * minv_(j);
+    for (int c = 0; c < 4; ++c) {
+      // d_0 = q0, d_1 = q̇0·h, d_2 = (a0h² − 2u·d_1 − w2·d_0)/2, d_3 = (a1h³ − 4u·d_2 − w2·d_1)/6,
+      // d_{k+2} = −(2u(k+1)·d_{k+1} + w2·d_k)/((k+2)(k+1)) (u = σh, w2 = (ωh)²).
+      const double q0 = c == 0, v0 = c == 1, b0 = c == 2, b1 = c == 3;
+      d[0] = q0;
+      d[1] = v0;
+      d[2] = 0.5 * (b0 - u2 * d[1] - w2 * d[0]);
+      d[3] = (b1 - 2.0 * u2 * d[2] - w2 * d[1]) * (1.0 / 6.0);
+      for (int k = 2; k + 2 <= Ni; ++k)
+        d[k + 2] = -(u2 * (k + 1) * d[k + 1] + w2 * d[k]) / static_cast<double>((k + 2) * (k + 1));
+      for (int k = 0; k <= Ni; ++k) {
+        abcd_[4 * (static_cast<size_t>(off_[k]) + i) + c] = d[k];
+        std::vector<double>& wt = c == 0 ? wq_ : c == 1 ? wv_ : c == 2 ? wf0_ : wf1_;
+        for (int r = 0; r < R; ++r) {
+          const double cd = out_rows(r, j) * d[k];
+          wt[static_cast<size_t>(R) * off_[k] + static_cast<size_t>(r) * cnt_[k] + i] = cd;
+          // Per input: the forces are part·u, times h²/M in a0h², a1h³.
+          if (c >= 2) {
+            std::vector<double>& uf = c == 2 ? uf0_ : uf1_;
+            for (int g = 0; g < ni; ++g)
+              uf[(static_cast<size_t>(k) * R + r) * ni + g] += cd * hm * part_(j, g);
+          }
+        }
+      }
+    }
+  }
+  for (std::vector<double>* v : {&sq_, &sv_, &sa0_, &sa1_}) v->assign(ms, 0.0);
+  u0_.assign(ni, 0.0);
+  du_.assign(ni, 0.0);
+  pq_.assign(static_cast<size_t>(N + 1) * R, 0.0);
+  pv_.assign(static_cast<size_t>(N) * R, 0.0);
+  for (std::vector<double>* v : {&tsig_, &twd_, &tp_, &tq_, &ta_, &tb_, &tpd_, &tqd_, &tiw2_, &tiwd_, &ea_, &eb_, &ec_, &es_,
+                                 &tf0_, &tf1_})
     v->assign(mt, 0.0);
-  for (std::vector<double>* v : {&ctr_, &cp_, &cq_, &cpd_, &cqd_}) v->assign(static_cast<size_t>(mt) * r_, 0.0);
+  for (std::vector<double>* v : {&ctr_, &cp_, &cq_, &cpd_, &cqd_}) v->assign(static_cast<size_t>(mt) * R, 0.0);
   for (int i = 0; i < mt; ++i) {
     const int j = trig_[i];
     tsig_[i] = sigma_(j);
     twd_[i] = omega(j) * std::sqrt((1.0 - zeta(j)) * (1.0 + zeta(j)));
     tiw2_[i] = 1.0 / (omega(j) * omega(j));
     tiwd_[i] = 1.0 / twd_[i];
-    for (int r = 0; r < r_; ++r) ctr_[static_cast<size_t>(r) * mt + i] = out_rows(r, j);
+    for (int r = 0; r < R; ++r) ctr_[static_cast<size_t>(r) * mt + i] = out_rows(r, j);
   }
 }
 
-void IntervalResponse::begin(const Eigen::Ref<const Eigen::MatrixXd>& x, const Eigen::Ref<const Eigen::VectorXd>& f0,
-                             const Eigen::Ref<const Eigen::VectorXd>& f1) {
-  if (x.rows() != 2 || x.cols() != m_ || f0.size() != m_ || f1.size() != m_)
-    invalid("begin: x must be 2 × modes and f0, f1 one force per mode");
-  const int R = r_, N = nser_;
-  const double h = h_, ih = 1.0 / h;
-  // Series modes: the scaled Taylor coefficients, k by k for all modes at once (the
-  // recurrence is serial in k: across modes it vectorizes and hides the latency), then
-  // their sums weighted by C.
-  const int ms = static_cast<int>(ser_.size());
-  double* d = coef_.data();  // d[k·ms + i]
+void IntervalResponse::beginSeries(const double* x) {
+  const int R = r_, N = nser_, ms = static_cast<int>(ser_.size());
   for (int i = 0; i < ms; ++i) {
     const int j = ser_[i];
-    const double hm = h * h * minv_(j);
-    d[i] = x(0, j);
-    d[ms + i] = x(1, j) * h;
-    a0h2_[i] = f0(j) * hm;            // a0·h²
-    a1h3_[i] = (f1(j) - f0(j)) * hm;  // a1·h³ = (Δf/(M h))·h³
-  }
-  {
-    double *d0 = d, *d1 = d + ms, *d2 = d + 2 * ms, *d3 = d + 3 * ms;
-    const double *u2 = su2_.data(), *w2 = sw2_.data(), *b0 = a0h2_.data(), *b1 = a1h3_.data();
-    for (int i = 0; i < ms; ++i) {
-      d2[i] = 0.5 * (b0[i] - u2[i] * d1[i] - w2[i] * d0[i]);
-      d3[i] = (b1[i] - 2.0 * u2[i] * d2[i] - w2[i] * d1[i]) * (1.0 / 6.0);
-    }
-  }
-  for (int k = 2; k + 2 <= N; ++k) {
-    const double* dk = d + static_cast<size_t>(k) * ms;
-    const double* dk1 = dk + ms;
-    double* dk2 = d + static_cast<size_t>(k + 2) * ms;
-    const double *u2 = su2_.data(), *w2 = sw2_.data();
-    const double kp1 = k + 1, inv = 1.0 / static_cast<double>((k + 2) * (k + 1));
-    for (int i = 0; i < ms; ++i) dk2[i] = -(u2[i] * kp1 * dk1[i] + w2[i] * dk[i]) * inv;
+    sq_[i] = x[2 * j];
+    sv_[i] = x[2 * j + 1] * h_;
   }
   for (int k = 0; k <= N; ++k) {
-    const double* dk = d + static_cast<size_t>(k) * ms;
+    const int n = cnt_[k];
+    const size_t o = static_cast<size_t>(R) * off_[k];
     for (int r = 0; r < R; ++r) {
-      const double* c = csr_.data() + static_cast<size_t>(r) * ms;
-      double acc = 0.0;
-      for (int i = 0; i < ms; ++i) acc += c[i] * dk[i];
-      pq_[static_cast<size_t>(k) * R + r] = acc;
+      const size_t at = o + static_cast<size_t>(r) * n;
+      pq_[static_cast<size_t>(k) * R + r] = dotPair(n, wq_.data() + at, sq_.data(), wv_.data() + at, sv_.data());
     }
   }
-  // h·ẏ in s: Σ k d_k s^{k−1}.
-  for (int k = 1; k <= N; ++k)
-    for (int r = 0; r < R; ++r) pv_[static_cast<size_t>(k - 1) * R + r] = k * pq_[static_cast<size_t>(k) * R + r];
+}
+
+void IntervalResponse::beginTrig(const double* x, const double* f0, const double* f1) {
   // Trigonometric modes: q = e^{−στ}(P cos ω_dτ + Q sin ω_dτ) + α + β·τ with the ramp's
   // particular solution β = a1/ω², α = (a0 − 2σβ)/ω² (i.e. a/k − b·c/k² per force), and
   // P = q0 − α, Q = (q̇0 − β + σP)/ω_d.
-  const int mt = static_cast<int>(trig_.size());
+  const int R = r_, mt = static_cast<int>(trig_.size());
+  const double h = h_, ih = 1.0 / h;
   for (int i = 0; i < mt; ++i) {
     const int j = trig_[i];
     const double sg = tsig_[i], wd = twd_[i];
-    const double a0 = f0(j) * minv_(j), a1 = (f1(j) - f0(j)) * minv_(j) * ih;
+    const double a0 = f0[i] * minv_(j), a1 = (f1[i] - f0[i]) * minv_(j) * ih;
     const double be = a1 * tiw2_[i], al = (a0 - 2.0 * sg * be) * tiw2_[i];
-    const double p = x(0, j) - al, q = (x(1, j) - be + sg * p) * tiwd_[i];
+    const double p = x[2 * j] - al, q = (x[2 * j + 1] - be + sg * p) * tiwd_[i];
     tp_[i] = p;
     tq_[i] = q;
     ta_[i] = al;
@@ -196,10 +215,78 @@ void IntervalResponse::begin(const Eigen::Ref<const Eigen::MatrixXd>& x, const E
       cqd_[o + i] = c[i] * tqd_[i];
     }
     const double sa = dotPair(mt, c, ta_.data(), nullptr, nullptr), sb = dotPair(mt, c, tb_.data(), nullptr, nullptr);
-    pq_[r] += sa;                                  // α: constant in s
-    pq_[static_cast<size_t>(R) + r] += sb * h;     // β·τ = β·h·s
-    pv_[r] += sb * h;                              // h·β
+    pq_[r] += sa;                                // α: constant in s
+    pq_[static_cast<size_t>(R) + r] += sb * h;   // β·τ = β·h·s
   }
+}
+
+void IntervalResponse::finishBegin() {
+  // h·ẏ in s: Σ k d_k s^{k−1}.
+  const int R = r_, N = nser_;
+  for (int k = 1; k <= N; ++k)
+    for (int r = 0; r < R; ++r) pv_[static_cast<size_t>(k - 1) * R + r] = k * pq_[static_cast<size_t>(k) * R + r];
+}
+
+void IntervalResponse::begin(const Eigen::Ref<const Eigen::MatrixXd>& x, const Eigen::Ref<const Eigen::VectorXd>& f0,
+                             const Eigen::Ref<const Eigen::VectorXd>& f1) {
+  if (x.rows() != 2 || x.cols() != m_ || f0.size() != m_ || f1.size() != m_)
+    invalid("begin: x must be 2 × modes and f0, f1 one force per mode");
+  const int R = r_, N = nser_, ms = static_cast<int>(ser_.size()), mt = static_cast<int>(trig_.size());
+  if (x.outerStride() != 2) invalid("begin: x must be a plain 2 × modes matrix");
+  beginSeries(x.data());
+  // The series modes' forces, mode by mode.
+  const double h2 = h_ * h_;
+  for (int i = 0; i < ms; ++i) {
+    const int j = ser_[i];
+    const double hm = h2 * minv_(j);
+    sa0_[i] = f0(j) * hm;
+    sa1_[i] = (f1(j) - f0(j)) * hm;
+  }
+  for (int k = 0; k <= N; ++k) {
+    const int n = cnt_[k];
+    const size_t o = static_cast<size_t>(R) * off_[k];
+    for (int r = 0; r < R; ++r) {
+      const size_t at = o + static_cast<size_t>(r) * n;
+      pq_[static_cast<size_t>(k) * R + r] += dotPair(n, wf0_.data() + at, sa0_.data(), wf1_.data() + at, sa1_.data());
+    }
+  }
+  from_inputs_ = false;
+  for (int i = 0; i < mt; ++i) {
+    tf0_[i] = f0(trig_[i]);
+    tf1_[i] = f1(trig_[i]);
+  }
+  beginTrig(x.data(), tf0_.data(), tf1_.data());
+  finishBegin();
+}
+
+void IntervalResponse::beginInputs(const double* x, const double* u0, const double* u1) {
+  const int R = r_, N = nser_, ni = inputs(), mt = static_cast<int>(trig_.size());
+  beginSeries(x);
+  for (int g = 0; g < ni; ++g) {
+    u0_[g] = u0[g];
+    du_[g] = u1[g] - u0[g];
+  }
+  for (int k = 0; k <= N; ++k) {
+    for (int r = 0; r < R; ++r) {
+      const size_t o = (static_cast<size_t>(k) * R + r) * ni;
+      double acc = 0.0;
+      for (int g = 0; g < ni; ++g) acc += uf0_[o + g] * u0_[g] + uf1_[o + g] * du_[g];
+      pq_[static_cast<size_t>(k) * R + r] += acc;
+    }
+  }
+  from_inputs_ = true;
+  for (int i = 0; i < mt; ++i) {
+    const int j = trig_[i];
+    double a = 0.0, b = 0.0;
+    for (int g = 0; g < ni; ++g) {
+      a += part_(j, g) * u0[g];
+      b += part_(j, g) * u1[g];
+    }
+    tf0_[i] = a;
+    tf1_[i] = b;
+  }
+  beginTrig(x, tf0_.data(), tf1_.data());
+  finishBegin();
 }
 
 void IntervalResponse::eval(double tau, double* y, double* ydot) const {
@@ -248,19 +335,36 @@ void IntervalResponse::phasors(double tau) const {
 
 void IntervalResponse::state(double tau, Eigen::Ref<Eigen::MatrixXd> x) const {
   if (x.rows() != 2 || x.cols() != m_) invalid("state: x must be 2 × modes");
-  const int N = nser_;
-  const double s = tau / h_, ih = 1.0 / h_;
-  const size_t ms = ser_.size();
-  for (size_t i = 0; i < ms; ++i) {
-    const double* d = coef_.data() + i;  // d[k·ms]
-    double q = d[N * ms], v = N * d[N * ms];
-    for (int k = N - 1; k >= 1; --k) {
-      q = q * s + d[k * ms];
-      v = v * s + k * d[k * ms];
+  const double s = tau / h_, ih = 1.0 / h_, h2 = h_ * h_;
+  const int ms = static_cast<int>(ser_.size()), ni = inputs();
+  for (int i = 0; i < ms; ++i) {
+    const int j = ser_[i];
+    double a0 = sa0_[i], a1 = sa1_[i];
+    if (from_inputs_) {
+      double f = 0.0, df = 0.0;
+      for (int g = 0; g < ni; ++g) {
+        f += part_(j, g) * u0_[g];
+        df += part_(j, g) * du_[g];
+      }
+      a0 = f * h2 * minv_(j);
+      a1 = df * h2 * minv_(j);
     }
-    q = q * s + d[0];
-    x(0, ser_[i]) = q;
-    x(1, ser_[i]) = v * ih;
+    // d_k of this mode, k ≤ its degree, by Horner from the top.
+    int Ni = 0;
+    while (Ni + 1 <= nser_ && i < cnt_[Ni + 1]) ++Ni;
+    auto dk = [&](int k) {
+      const double* w = abcd_.data() + 4 * (static_cast<size_t>(off_[k]) + i);
+      return w[0] * sq_[i] + w[1] * sv_[i] + w[2] * a0 + w[3] * a1;
+    };
+    double q = dk(Ni), v = Ni * q;
+    for (int k = Ni - 1; k >= 1; --k) {
+      const double d = dk(k);
+      q = q * s + d;
+      v = v * s + k * d;
+    }
+    q = q * s + dk(0);
+    x(0, j) = q;
+    x(1, j) = v * ih;
   }
   phasors(tau);
   for (size_t i = 0; i < trig_.size(); ++i) {

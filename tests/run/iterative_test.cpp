@@ -109,26 +109,107 @@ TEST(Iterative, FourteenOfFourteenIsThePlainHybridInOnePass) {
 
 TEST(Iterative, WindowLengthChangesNothingBeyondTheIterationTolerance) {
   // The window's start state is exact, so the window only decides where the passes stop:
-  // the strut forces agree to the tolerance (relative to the static strut force). The
-  // adaptive integrator's steps end with each window: its tolerance tightened to keep its
-  // own share below that.
+  // the strut forces agree to the tolerance (relative to the static strut force). Two
+  // windows: the synthesis's (analysis.window) and the iteration's (iteration_window, at
+  // most the other; default 128), which the passes converge in one by one. The adaptive
+  // integrator's steps end with each iteration window: its tolerance tightened to keep
+  // its own share below that.
   const double tol = 1e-7;
   const std::vector<std::string> common{"motion.duration=6.0", "analysis.tolerance=1e-11",
                                         "analysis.iteration_tolerance=1e-7"};
   const Result ref = runSets(with(kIterative, with(common, {"analysis.window=128"})));
-  for (int w : {16, 1024, 4096}) {
-    const Result r = runSets(with(kIterative, with(common, {"analysis.window=" + std::to_string(w)})));
+  const std::vector<std::vector<std::string>> cases{{"analysis.window=16"},
+                                                    {"analysis.window=1024"},
+                                                    {"analysis.window=4096", "analysis.iteration_window=16"},
+                                                    {"analysis.window=4096", "analysis.iteration_window=1024"},
+                                                    {"analysis.window=4096", "analysis.iteration_window=4096"}};
+  for (const std::vector<std::string>& w : cases) {
+    const std::string what = w.size() == 1 ? w[0] : w[0] + ", " + w[1];
+    const Result r = runSets(with(kIterative, with(common, w)));
     for (const char* g : {"nose", "main"}) {
       const std::string name = std::string(g) + ".strut_force";
       const size_t c = static_cast<size_t>(std::find(ref.out.names().begin(), ref.out.names().end(), name) -
                                            ref.out.names().begin());
       const double rel = maxAbsDiff(ref.out, r.out, name) / std::abs(ref.statics[c]);
-      std::printf("window %d vs 128: %s %.3e of its static strut force (tolerance %.0e); %.3f passes per window\n", w,
-                  name.c_str(), rel, tol, static_cast<double>(r.stats.iterations) / r.stats.windows);
-      EXPECT_LT(rel, 3.0 * tol) << name << " window " << w;
+      std::printf("%s vs window 128: %s %.3e of its static strut force (tolerance %.0e); %.3f passes per "
+                  "iteration window\n", what.c_str(), name.c_str(), rel, tol,
+                  static_cast<double>(r.stats.iterations) / r.stats.windows);
+      EXPECT_LT(rel, 3.0 * tol) << name << " " << what;
     }
-    EXPECT_LT(maxRelDiff(ref.out, r.out), 1e-6) << "every channel, window " << w;
+    EXPECT_LT(maxRelDiff(ref.out, r.out), 1e-6) << "every channel, " << what;
   }
+}
+
+TEST(Iterative, AndersonsMixOfThePassesConvergesToTheSameAnswerInFewerPasses) {
+  // analysis.anderson_depth (default 5): each pass's input mixed from the last ones
+  // (common::Anderson) instead of the last pass's strut forces alone. The same fixed
+  // point: the strut forces within the tolerance of the plain iteration's.
+  const double tol = 1e-7;
+  const std::vector<std::string> common{"analysis.tolerance=1e-11", "analysis.iteration_tolerance=1e-7"};
+  const Result plain = runSets(with(kIterative, with(common, {"analysis.anderson_depth=0"})));
+  const Result mixed = runSets(with(kIterative, common));
+  for (const char* g : {"nose", "main"}) {
+    const std::string name = std::string(g) + ".strut_force";
+    const size_t c = static_cast<size_t>(std::find(plain.out.names().begin(), plain.out.names().end(), name) -
+                                         plain.out.names().begin());
+    const double rel = maxAbsDiff(plain.out, mixed.out, name) / std::abs(plain.statics[c]);
+    std::printf("Anderson against the plain passes: %s %.3e of its static strut force\n", name.c_str(), rel);
+    EXPECT_LT(rel, 3.0 * tol) << name;
+  }
+  std::printf("passes: plain %ld (%.3f a window, most %ld), Anderson %ld (%.3f, most %ld)\n", plain.stats.iterations,
+              static_cast<double>(plain.stats.iterations) / plain.stats.windows, plain.stats.most_iterations,
+              mixed.stats.iterations, static_cast<double>(mixed.stats.iterations) / mixed.stats.windows,
+              mixed.stats.most_iterations);
+  EXPECT_EQ(plain.stats.windows, mixed.stats.windows);
+  EXPECT_LT(mixed.stats.iterations, plain.stats.iterations);
+  EXPECT_EQ(mixed.stats.unconverged, 0);
+}
+
+TEST(Iterative, QuasiStaticHigherModesConvergeToTheExactOnesAsTheCutoffRises) {
+  // analysis.quasi_static_above (default and least: the sample grid's Nyquist frequency,
+  // 2000 Hz at dt = 0.00025): the higher modes above it enter the coupling by their static
+  // flexibility (synth::HigherModes). The reference refined to 600 elements with 160
+  // modes (8 in the time history; modes 110 … 160 at 2.0 … 4.3 kHz), tight tolerances,
+  // over the nose gear's ramp onto the mat: the error is below the iteration's default
+  // tolerance and smaller with fewer modes left to the approximation (measured 3.1e-7,
+  // 1.7e-7, 5.0e-8 of the static strut force with 51, 26, 6 of them); none above the
+  // cutoff is the exact coupling, bit for bit. The reference itself has no mode above
+  // 2000 Hz.
+  const std::vector<std::string> fine{"analysis.method=iterative", "structure.elements=600", "analysis.fd_modes=160",
+                                      "motion.duration=2.8", "analysis.iteration_tolerance=1e-10",
+                                      "analysis.tolerance=1e-11"};
+  const Result exact = runSets(with(fine, {"analysis.quasi_static_above=1e9"}));
+  const Result none = runSets(with(fine, {"analysis.quasi_static_above=5000"}));
+  EXPECT_EQ(maxRelDiff(exact.out, none.out), 0.0);
+  // The strut forces' difference, of their static values (the iteration's measure).
+  auto strutDiff = [&](const Result& r) {
+    double worst = 0;
+    for (const char* g : {"nose", "main"}) {
+      const std::string name = std::string(g) + ".strut_force";
+      const size_t c = static_cast<size_t>(std::find(exact.out.names().begin(), exact.out.names().end(), name) -
+                                           exact.out.names().begin());
+      worst = std::max(worst, maxAbsDiff(exact.out, r.out, name) / std::abs(exact.statics[c]));
+    }
+    return worst;
+  };
+  std::vector<double> err;
+  for (const char* hz : {"2000", "3000", "4000"}) {  // 51, 26, 6 modes quasi-static
+    const Result r = runSets(with(fine, {std::string("analysis.quasi_static_above=") + hz}));
+    err.push_back(strutDiff(r));
+    std::printf("quasi-static above %s Hz: strut forces %.3e of static from the exact coupling; every channel %.3e "
+                "of range\n", hz, err.back(), maxRelDiff(exact.out, r.out));
+    EXPECT_EQ(r.stats.unconverged, 0);
+    EXPECT_GT(err.back(), 0.0);
+    // Below half the iteration's own default tolerance (1e-6 of static).
+    EXPECT_LT(err.back(), 5e-7) << hz;
+  }
+  EXPECT_GT(err[0], err[1]);
+  EXPECT_GT(err[1], err[2]);
+  // Below the Nyquist frequency: refused.
+  const auto e = taxidyn::testing::configErrorOf(
+      [] { taxidyn::testing::referenceConfig(with(kIterative, {"analysis.quasi_static_above=1999"})); });
+  EXPECT_EQ(e.key(), "analysis.quasi_static_above");
+  EXPECT_NE(e.detail().find("Nyquist"), std::string::npos) << e.detail();
 }
 
 TEST(Iterative, TheHybridsDecouplingEstimateIsItsMeasuredErrorWithinAFactorThree) {
@@ -231,4 +312,19 @@ TEST(Iterative, ItsKeysAreRefusedWithOtherMethods) {
   const auto g = taxidyn::testing::configErrorOf(
       [] { taxidyn::testing::referenceConfig(with(kIterative, {"analysis.decoupling_estimate=true"})); });
   EXPECT_EQ(g.key(), "analysis.decoupling_estimate");
+  for (const char* key : {"analysis.iteration_window=64", "analysis.anderson_depth=3"}) {
+    const auto h = taxidyn::testing::configErrorOf([&] { taxidyn::testing::referenceConfig({key}); });
+    EXPECT_EQ(h.key(), std::string(key).substr(0, std::string(key).find('='))) << key;
+    EXPECT_NE(h.detail().find("only with method = \"iterative\""), std::string::npos) << h.detail();
+  }
+  const auto q = taxidyn::testing::configErrorOf([] {
+    taxidyn::testing::referenceConfig({"analysis.method=time-history", "analysis.quasi_static_above=100"});
+  });
+  EXPECT_EQ(q.key(), "analysis.quasi_static_above");
+  const auto z = taxidyn::testing::configErrorOf(
+      [] { taxidyn::testing::referenceConfig(with(kIterative, {"analysis.quasi_static_above=0"})); });
+  EXPECT_EQ(z.key(), "analysis.quasi_static_above");
+  const auto n = taxidyn::testing::configErrorOf(
+      [] { taxidyn::testing::referenceConfig(with(kIterative, {"analysis.iteration_window=8"})); });
+  EXPECT_EQ(n.key(), "analysis.iteration_window");
 }

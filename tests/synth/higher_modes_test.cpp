@@ -214,3 +214,100 @@ TEST(HigherModes, TheHermiteInterpolantIsTheExactResponseOnTheSamplesAndNearItBe
     EXPECT_EQ(wd[1], xd[1]);
   }
 }
+
+namespace {
+
+// Modes3 and three stiff modes (ω·dt = 40, 160, 640 times `stiff`), masses 1 … 3: the
+// stiff ones far above the inputs' frequencies (≤ 1300 rad/s against ≥ 1.6e5).
+struct Modes6 {
+  Eigen::VectorXd omega, zeta, mass;
+  Eigen::MatrixXd part, rows;
+  explicit Modes6(double stiff) {
+    const Modes3 s;
+    omega.resize(6);
+    omega << s.omega, Eigen::Vector3d(40.0, 160.0, 640.0) * (stiff / kDt);
+    zeta.resize(6);
+    zeta << s.zeta, 0.02, 0.05, 0.02;
+    mass.resize(6);
+    mass << s.mass, 1.0, 2.0, 3.0;
+    part.resize(6, 2);
+    part << s.part, Eigen::MatrixXd{{0.7, -0.5}, {1.1, 0.3}, {-0.6, 0.9}};
+    rows.resize(2, 6);
+    rows << s.rows, Eigen::MatrixXd{{0.9, -0.4, 0.6}, {0.5, 1.2, -0.8}};
+  }
+};
+
+}  // namespace
+
+TEST(HigherModes, ModesFarAboveTheForcingEnterByTheirStaticFlexibility) {
+  // Above quasi_static_above a mode's displacement is its static one, rows·f/(ω²M), of
+  // the held forces: what that leaves out is its dynamic amplification, O((ω_f/ω)²), the
+  // lag of its damping, O(ζ·ω_f/ω), and the transient each kink of the hold starts,
+  // O(ω_f²·dt/ω): at most first order in 1/ω, so four times the frequencies give at
+  // least twice less error. The exact modes are as exact as without the others.
+  const stream::Chunk u = inputs(0, 60);
+  std::vector<double> err;
+  for (double stiff : {1.0, 4.0}) {
+    const Modes6 s(stiff);
+    synth::HigherModes all(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 64);
+    synth::HigherModes qs(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 64, synth::BetweenSamples::Exact, 10.0 / kDt);
+    EXPECT_EQ(all.quasiStaticModes(), 0);
+    EXPECT_EQ(qs.dynamicModes(), 3);
+    EXPECT_EQ(qs.quasiStaticModes(), 3);
+    EXPECT_EQ(qs.modes(), 6);
+    // The stiff modes' static displacement alone (the scale of what is approximated).
+    const Modes3 low;
+    synth::HigherModes lows(low.omega, low.zeta, low.mass, low.part, low.rows, kDt, 64);
+    all.setWindow(all.initialState(), u);
+    qs.setWindow(qs.initialState(), u);
+    lows.setWindow(lows.initialState(), u);
+    double worst = 0, scale = 0, rate = 0;
+    for (int i = 8 * 8; i < 58 * 8; ++i) {  // after the start (a step from rest: a transient)
+      const double t = i * kDt / 8 + 0.3 * kDt / 8;
+      double wa[2], va[2], wq[2], vq[2], wl[2], vl[2];
+      all.at(t, wa, va);
+      qs.at(t, wq, vq);
+      lows.at(t, wl, vl);
+      // ẇ is the derivative of w (central difference within the interval, h = dt/1000).
+      const double h = kDt / 1000;
+      double wp[2], wm[2], dummy[2];
+      qs.at(t + h, wp, dummy);
+      qs.at(t - h, wm, dummy);
+      for (int g = 0; g < 2; ++g) {
+        worst = std::max(worst, std::abs(wq[g] - wa[g]));
+        scale = std::max(scale, std::abs(wq[g] - wl[g]));
+        rate = std::max(rate, std::abs((wp[g] - wm[g]) / (2 * h) - vq[g]) / std::max(std::abs(vq[g]), 1e-300));
+      }
+    }
+    err.push_back(worst / scale);
+    std::printf("stiff modes at ω·dt ≥ %.0f: quasi-static displacement %.3e of their static share from the exact "
+                "response; ẇ against dw/dt %.1e\n", 40.0 * stiff, err.back(), rate);
+    EXPECT_GT(scale, 0.0);
+    EXPECT_LT(err.back(), 1e-3);
+    EXPECT_LT(rate, 1e-6);
+  }
+  EXPECT_GT(err[0] / err[1], 2.0);
+}
+
+TEST(HigherModes, EveryModeQuasiStaticIsTheStaticFlexibilityOfTheHeldInputs) {
+  // No exact mode left: w = Σ rows·part·u/(ω²M) with u held linearly, ẇ its slope.
+  const Modes6 s(1.0);
+  synth::HigherModes qs(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 64, synth::BetweenSamples::Exact, 1.0);
+  EXPECT_EQ(qs.dynamicModes(), 0);
+  const stream::Chunk u = inputs(0, 20);
+  qs.setWindow(qs.initialState(), u);
+  Eigen::MatrixXd flex = Eigen::MatrixXd::Zero(2, 2);
+  for (int j = 0; j < 6; ++j) flex += s.rows.col(j) * s.part.row(j) / (s.omega(j) * s.omega(j) * s.mass(j));
+  for (double t : {2.0 * kDt, 5.25 * kDt, 11.9 * kDt}) {
+    const long k = static_cast<long>(std::floor(t / kDt + 1e-9));
+    const double a = t / kDt - static_cast<double>(k);
+    const Eigen::Vector2d u0 = u.data.row(k).transpose(), u1 = u.data.row(k + 1).transpose();
+    const Eigen::Vector2d w = flex * ((1 - a) * u0 + a * u1), wd = flex * (u1 - u0) / kDt;
+    double got[2], gotd[2];
+    qs.at(t, got, gotd);
+    for (int g = 0; g < 2; ++g) {
+      EXPECT_NEAR(got[g], w(g), 1e-14 * std::abs(w(g))) << t;
+      EXPECT_NEAR(gotd[g], wd(g), 1e-12 * std::abs(wd(g))) << t;
+    }
+  }
+}

@@ -222,6 +222,57 @@ TEST(IntervalResponse, OutputsAreTheWeightedSums) {
   std::cout << "[ worst ] outputs against C·(sub-step recurrence): " << worst << "\n";
 }
 
+// Given the participation, beginInputs(x, u0, u1) is begin(x, P·u0, P·u1): the series
+// modes' forces summed per input at set-up instead of per mode at every interval. The
+// outputs and the states agree to round-off of the two summation orders.
+TEST(IntervalResponse, InputsThroughTheParticipationAreTheirModalForces) {
+  const Modes md = testModes();
+  const int m = static_cast<int>(md.omega.size()), ni = 3;
+  std::mt19937 rng(17);
+  std::normal_distribution<double> g;
+  Eigen::MatrixXd c(2, m), p(m, ni);
+  for (int i = 0; i < c.size(); ++i) c.data()[i] = g(rng);
+  for (int j = 0; j < m; ++j)
+    for (int i = 0; i < ni; ++i) p(j, i) = g(rng) * md.mass(j) / (kH * kH);
+  IntervalResponse viaForces(md.omega, md.zeta, md.mass, c, kH), viaInputs(md.omega, md.zeta, md.mass, c, kH, p);
+  EXPECT_EQ(viaInputs.inputs(), ni);
+  Eigen::MatrixXd xa(2, m), xb(2, m);
+  double worst = 0;
+  for (int trial = 0; trial < 10; ++trial) {
+    Interval iv = randomInterval(md, rng);
+    Eigen::VectorXd u0(ni), u1(ni);
+    for (int i = 0; i < ni; ++i) u0(i) = g(rng), u1(i) = g(rng);
+    iv.f0 = p * u0;
+    iv.f1 = p * u1;
+    viaForces.begin(iv.x, iv.f0, iv.f1);
+    viaInputs.beginInputs(iv.x.data(), u0.data(), u1.data());
+    for (double s : kInterior) {
+      double ya[2], yda[2], yb[2], ydb[2];
+      viaForces.eval(s * kH, ya, yda);
+      viaInputs.eval(s * kH, yb, ydb);
+      for (int r = 0; r < 2; ++r) {
+        // Scale: the outputs' terms, Σ|C|·(|q| + h|q̇|) of the per-mode states.
+        viaForces.state(s * kH, xa);
+        double sq = 0, sv = 0;
+        for (int j = 0; j < m; ++j) sq += std::abs(c(r, j) * xa(0, j)), sv += std::abs(c(r, j) * xa(1, j));
+        worst = std::max({worst, std::abs(ya[r] - yb[r]) / sq, std::abs(yda[r] - ydb[r]) / sv});
+      }
+      viaForces.state(s * kH, xa);
+      viaInputs.state(s * kH, xb);
+      for (int j = 0; j < m; ++j) {
+        for (int k = 0; k < 2; ++k) {
+          const double d = std::abs(xa(k, j) - xb(k, j)) / std::max(std::abs(xa(k, j)), 1e-300);
+          worst = std::max(worst, std::min(d, std::abs(xa(k, j) - xb(k, j)) / (k ? 1.0 / kH : 1.0)));
+        }
+      }
+    }
+  }
+  std::cout << "[ worst ] inputs against their modal forces: " << worst << "\n";
+  EXPECT_LT(worst, 1e-12);
+  EXPECT_THROW(IntervalResponse(md.omega, md.zeta, md.mass, c, kH, Eigen::MatrixXd::Ones(m + 1, 2)),
+               std::invalid_argument);
+}
+
 // ẏ against the central difference (y(τ+δ) − y(τ−δ))/(2δ), δ = 1e-3·h. Its error is the
 // truncation δ²/6·|y'''(ξ)|, ξ within δ of τ, plus the values' error ε_y·S/δ (S = Σ|C||q|-
 // like scale of y, ε_y ≤ 1e-12 by the tests above). y''' is computed exactly from the
@@ -383,8 +434,9 @@ TEST(IntervalResponse, NoAllocationPerCall) {
   }
   for (int j = 90; j < m; ++j) w(j) = (2.5 + 0.1 * (j - 90)) / kH;  // trigonometric
   Eigen::MatrixXd c = Eigen::MatrixXd::Ones(2, m);
-  IntervalResponse ir(w, z, M, c, kH);
+  IntervalResponse ir(w, z, M, c, kH, Eigen::MatrixXd::Ones(m, 2));
   EXPECT_EQ(ir.seriesModes(), 90);
+  const double u0[2] = {1.0, -2.0}, u1[2] = {0.5, 3.0};
   Eigen::MatrixXd x = Eigen::MatrixXd::Ones(2, m), xe(2, m);
   Eigen::VectorXd f0 = Eigen::VectorXd::Ones(m), f1 = Eigen::VectorXd::Constant(m, 2.0);
   double y[2], yd[2], sum = 0;
@@ -396,6 +448,9 @@ TEST(IntervalResponse, NoAllocationPerCall) {
       ir.eval(kH * i / 10.0, y, yd);
       sum += y[0] + yd[1];
     }
+    ir.beginInputs(x.data(), u0, u1);
+    ir.eval(0.5 * kH, y, yd);
+    sum += y[1];
     ir.endState(xe);
     x = xe;
   }

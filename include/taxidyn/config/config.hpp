@@ -55,10 +55,20 @@ struct AnalysisParams {
   // reference's 8/14 is 5.3e-6 of range from direct-14 from 1e-6 on: the hold's error).
   double iteration_tolerance = 1e-6;
   int max_iterations = 30;   // iterations per window before the run stops (or warns) [-]
+  // Samples per iteration window (the passes converge window by window; at most the
+  // synthesis window, which it is cut into) [-].
+  int iteration_window = 128;
+  // Passes whose inputs and strut forces Anderson's acceleration mixes into the next
+  // pass's input (0: each pass takes the last one's strut forces) [-].
+  int anderson_depth = 5;
   bool stop_unconverged = true;  // nonconvergence = "stop" (exit 3) or "warn" (go on, counted)
   // Hybrid: run the first correction of the iterative method beside it and report its
   // size per gear (the decoupling estimate) [-].
   bool decoupling_estimate = true;
+  // Iterative and the decoupling estimate: the higher modes above this frequency
+  // [cycles/time] enter the coupling by their static flexibility; 0: the sample grid's
+  // Nyquist frequency 1/(2·dt) (synth::HigherModes).
+  double quasi_static_above = 0;
   // Whether the loads come from the synthesis (hybrid, iterative).
   bool synthesizes() const { return method != Method::TimeHistory; }
 };

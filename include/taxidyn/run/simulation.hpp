@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "taxidyn/common/anderson.hpp"
 #include "taxidyn/config/config.hpp"
 #include "taxidyn/loads/load_recovery.hpp"
 #include "taxidyn/runway/profile.hpp"
@@ -186,6 +187,9 @@ class Simulation {
   // Iterative hybrid: the window's time history, repeated with the higher modes' motion
   // from the last pass's strut forces until they agree to analysis.iteration_tolerance.
   void iterate(SimulationState& st, int rows, timehist::RowSelection sel);
+  // One iteration window of `rows` samples into modal, gear (from row 0).
+  void iterateSpan(SimulationState& st, int rows, timehist::RowSelection sel, stream::Chunk& modal,
+                   stream::Chunk& gear);
   // Hybrid: the first correction of the window beside it, for the decoupling estimate.
   void firstCorrection(SimulationState& st, int rows, timehist::RowSelection sel);
   // Hybrid: synthesize the load modes from the time history's strut forces (the load
@@ -221,6 +225,7 @@ class Simulation {
   long output_rows_ = 0;
   StageSeconds stages_;
   stream::Chunk modal_, gear_;                // time history, every dt
+  stream::Chunk modal_it_, gear_it_;          // iterative: one iteration window's, when shorter
   stream::Chunk modal_c_, gear_c_;            // the same on the synthesis grid (fd_dt > dt)
   stream::Chunk u_, syn_, load_modal_, fast_out_, out_;
   // The higher modes (load modes past the time history's) at the attachments: what the
@@ -235,6 +240,8 @@ class Simulation {
   stream::Chunk hu_, hu_last_;                     // the higher modes' inputs: this pass's, the last
   stream::Chunk modal_s_, gear_s_;                 // the shadow's chunks
   std::vector<double> scale_;                      // iterative: per gear, the scale of the change [force]
+  std::unique_ptr<Anderson> mix_;                  // iterative: the passes' acceleration
+  std::vector<double> mix_w_, mix_x_, mix_g_;      // its weights, last input and image (sample-major)
   CouplingState coupling_;                         // its counters after the last window
 };
 

@@ -6,6 +6,7 @@
 // (IntervalResponse inside a sample interval; the exact recurrence from one sample to
 // the next). What the time history sees through timehist::AttachmentInput.
 #include <Eigen/Dense>
+#include <limits>
 #include <vector>
 
 #include "taxidyn/stream/chunk.hpp"
@@ -36,11 +37,23 @@ class HigherModes : public timehist::AttachmentInput {
   // unit input); rows: gears × modes (w at the attachments); dt: the sample step;
   // window: the most samples a window holds. Throws std::invalid_argument on sizes
   // that do not match (IntervalResponse's rules for the modes).
+  //
+  // Modes with omega above quasi_static_above [rad/time] enter by their static
+  // flexibility (the residual flexibility of the mode-acceleration method): their
+  // displacement at the attachments is Σ_j rows_gj·f_j(t)/(ω_j²·M_j) of the held modal
+  // forces, its rate that of the held forces' slope. What that leaves out is their
+  // dynamic amplification, O((ω_f/ω_j)²) of their static share at a forcing frequency
+  // ω_f, and the transient each kink of the hold starts, O(|Δḟ|/(ω_j·f)) of it: the
+  // exact response of a mode far above what drives it, at the cost of a few products
+  // per evaluation instead of an exp and a sincos per mode. Every other mode is exact.
   HigherModes(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta, const Eigen::VectorXd& gen_mass,
               const Eigen::MatrixXd& participation, const Eigen::MatrixXd& rows, double dt, int window,
-              BetweenSamples between = BetweenSamples::Exact);
+              BetweenSamples between = BetweenSamples::Exact,
+              double quasi_static_above = std::numeric_limits<double>::infinity());
 
-  int modes() const { return m_; }
+  int modes() const { return m_ + n_qs_; }  // every mode, dynamic or quasi-static
+  int dynamicModes() const { return m_; }   // those with their exact response
+  int quasiStaticModes() const { return n_qs_; }
   int inputs() const { return static_cast<int>(part_.cols()); }
   HigherModesState initialState() const;  // at rest before sample 0
 
@@ -56,16 +69,34 @@ class HigherModes : public timehist::AttachmentInput {
 
  private:
   long interval(double t, double& tau) const;  // the sample interval containing t, τ in it
-  void moveTo(long k);                         // the cursor to sample k (≥ the snapshot's)
+  // The state (2 × modes, column-major) at sample k ≥ n0 − 1 of the window: stepped once
+  // a window and kept (xs_), or, past the kept samples, in cur_x_.
+  const double* stateAt(long k);
   void modalForce(long k, Eigen::VectorXd& f) const;  // at sample k, from the window's inputs
   // One recurrence step from the state x at sample k with the forces f0, f1 at k, k + 1.
-  void step(const Eigen::MatrixXd& x, Eigen::MatrixXd& out) const;
+  void step(const double* x, double* out) const;
   // w, ẇ at the attachments of the state x (2 × modes).
   void project(const Eigen::MatrixXd& x, Eigen::VectorXd& w, Eigen::VectorXd& wd) const;
   void sweep();  // Hermite: samples_ and last_x_ from the window's start
 
-  int m_, ng_;
+  // The modes split by quasi_static_above: the dynamic ones' data, and the others'
+  // static flexibility at the attachments (gears × inputs).
+  struct Split {
+    Eigen::VectorXd omega, zeta, mass;
+    Eigen::MatrixXd part, rows, flex;
+    int quasi_static = 0;
+  };
+  static Split split(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta, const Eigen::VectorXd& gen_mass,
+                     const Eigen::MatrixXd& participation, const Eigen::MatrixXd& rows, double above);
+  HigherModes(Split s, double dt, int window, BetweenSamples between);
+  // The quasi-static modes' w, ẇ at the attachments added at τ in sample interval k.
+  void addQuasiStatic(long k, double tau, double* w, double* wd) const;
+  // The dynamic modes' w, ẇ at τ in sample interval k (≥ n0 − 1).
+  void dynamicAt(long k, double tau, double* w, double* wd);
+
+  int m_, ng_, n_qs_;
   double dt_;
+  Eigen::MatrixXd flex_;  // gears × inputs: the quasi-static modes' static flexibility
   Eigen::MatrixXd part_, rows_;  // modes × inputs, gears × modes
   std::vector<double> rows2_;     // per gear, its row with every entry twice (project())
   std::vector<ModeRecurrence> rec_;
@@ -76,12 +107,15 @@ class HigherModes : public timehist::AttachmentInput {
   stream::RowMatrix u_;       // (window + 2) × inputs: row r is sample n0 − 1 + r
   long n0_ = 0;
   int rows_in_ = 0;           // samples of the window
-  Eigen::MatrixXd start_x_, cur_x_, snap_x_;  // 2 × modes at samples n0 − 1, cur_k_, snap_k_
-  long cur_k_ = 0, snap_k_ = 0, begun_ = 0;
+  // Exact: the window's states at samples n0 − 1 + r, r < cached_ (row r: 2 × modes).
+  std::vector<double> xs_;
+  int cache_rows_ = 0, cached_ = 0;
+  Eigen::MatrixXd cur_x_;  // 2 × modes at sample cur_k_ (Hermite's sweep; past the kept samples)
+  long cur_k_ = 0, begun_ = 0;
   bool has_begun_ = false;
   Eigen::VectorXd f0_, f1_;  // modal forces, scratch
   BetweenSamples between_;
-  Eigen::MatrixXd step_x_;  // 2 × modes, scratch of moveTo() and sweep()
+  Eigen::MatrixXd step_x_;  // 2 × modes, scratch of stateAt() and sweep()
   // Hermite: w, ẇ at the attachments at samples n0 − 1 … n0 + rows + 1 (row r: sample
   // n0 − 1 + r; w of gear g in column g, ẇ in ng + g), and the state at the window's last
   // sample (what commit() carries on).
