@@ -731,7 +731,8 @@ AnalysisParams readAnalysis(TableReader& root, int dofs, const timehist::MotionP
   std::sort(picked.begin(), picked.end());
   for (std::size_t i : picked) a.stop_on.push_back(stops[i]);
   const bool iterative = a.method == Method::Iterative;
-  for (const char* key : {"iteration_tolerance", "max_iterations", "nonconvergence", "iteration_window", "anderson_depth"}) {
+  for (const char* key : {"iteration_tolerance", "max_iterations", "nonconvergence", "iteration_window", "anderson_depth",
+                          "cheap_passes"}) {
     if (!iterative && r.has(key))
       r.fail(key, r.seen(key, 0.0), "only with method = \"iterative\"");
   }
@@ -745,6 +746,7 @@ AnalysisParams readAnalysis(TableReader& root, int dofs, const timehist::MotionP
     a.iteration_window =
         r.integer("iteration_window", 16, kMaxWindow, "a window length in samples", a.iteration_window);
     a.anderson_depth = r.integer("anderson_depth", 0, 50, "a count of past passes (0: none)", a.anderson_depth);
+    a.cheap_passes = r.boolean("cheap_passes", a.cheap_passes);
     if (a.fd_stride != 1)
       r.fail("fd_dt", r.seen("fd_dt", a.fd_dt),
              "fd_dt = dt with method = \"iterative\" (the time history sees the synthesis at every step)");

@@ -272,7 +272,8 @@ void writeCheckpoint(const std::string& path, const Checkpoint& cp) {
   putTimeHistory(w, cs.shadow);
   putValues(w, cs.decoupling);
   w.put(cs.failed_at);
-  for (long c : {cs.windows, cs.iterations, cs.most_iterations, cs.unconverged}) w.put<std::int64_t>(c);
+  for (long c : {cs.windows, cs.iterations, cs.most_iterations, cs.unconverged, cs.last_passes})
+    w.put<std::int64_t>(c);
   putStats(w, cp.stats);
   w.put<std::int64_t>(cp.samples);
   w.put<std::int64_t>(static_cast<std::int64_t>(cp.events.size()));
@@ -371,7 +372,7 @@ Checkpoint readCheckpoint(const std::string& path, std::uint64_t expected_hash) 
   cs.shadow = getTimeHistory(r);
   cs.decoupling = getValues(r, payload.size());
   cs.failed_at = r.get<double>();
-  for (long* c : {&cs.windows, &cs.iterations, &cs.most_iterations, &cs.unconverged})
+  for (long* c : {&cs.windows, &cs.iterations, &cs.most_iterations, &cs.unconverged, &cs.last_passes})
     *c = static_cast<long>(r.get<std::int64_t>());
   cp.stats = getStats(r, payload.size());
   cp.samples = r.get<std::int64_t>();

@@ -24,6 +24,15 @@
 namespace taxidyn::run {
 
 namespace {
+// The iterative hybrid's passes see the exact higher modes from the one after a change of
+// at most this times the iteration tolerance on (see iterateSpan()).
+constexpr double kCheapUntil = 10.0;
+// ... and see them through the Hermite interpolant before, with this many exact modes or more.
+constexpr int kCheapFrom = 24;
+}  // namespace
+
+
+namespace {
 
 import::FeImportParams feParams(const config::RunConfig& cfg) {
   import::FeImportParams p;
@@ -450,6 +459,7 @@ Simulation::Simulation(const Model& model)
                                                load_modes_.gen_mass.tail(m_hi), part, rows, cfg.analysis.dt,
                                                iterative_ ? std::min(a_.iteration_window, w) : w, between,
                                                2.0 * std::numbers::pi * a_.quasi_static_above);
+    cheap_passes_ = iterative_ && a_.cheap_passes && hi_->dynamicModes() >= kCheapFrom;
     if (hi_->quasiStaticModes() > 0)
       spdlog::info("coupling: {} higher modes exact, {} above {} [1/time] by their static flexibility "
                    "(analysis.quasi_static_above)",
@@ -674,7 +684,8 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
     if (lift_.enabled()) hu_.data(i, ng) = lift_.force(motion_.speed(hu_.time(i))) - lift0_;
   }
   const int most = a_.max_iterations;
-  double change = 0.0;
+  double change = 0.0, before = 0.0;  // the last pass's change and the one before's
+  bool exact = !cheap_passes_;
   int pass = 0;
   for (;;) {
     ++pass;
@@ -690,15 +701,31 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
     // static strut force on the reference, where the adaptive passes keep below 1e-9).
     th_.recordSteps(pass == 2 ? &steps_ : nullptr);
     th_.replaySteps(pass > 2 ? &steps_ : nullptr);
+    // The early passes only lead the input towards the fixed point: they see the exact
+    // modes through the cubic Hermite interpolant of their exact sample states (one
+    // recurrence step a sample, a cubic an evaluation; its error moves the strut forces
+    // by < 1e-5 of static on the 1202-mode beam), the later ones exactly. Exact from the
+    // pass after a change of at most kCheapUntil × the tolerance, or one that did not
+    // halve the change before it; the first pass is exact after a window that took one
+    // (a quiet stretch: it is the last one again) and at the start; the last allowed
+    // pass is exact. A window ends on an exact pass only. Where the exact modes are few
+    // (fewer than kCheapFrom), their evaluation costs less than the half pass more that
+    // this takes on average, and every pass is exact.
+    const bool cheap = !exact && pass < most &&
+                       (pass == 1 ? c.last_passes > 1
+                                  : change > kCheapUntil * a_.iteration_tolerance && change <= 0.5 * before);
+    exact = !cheap;
+    hi_->setBetween(cheap ? synth::BetweenSamples::Hermite : synth::BetweenSamples::Exact);
     hi_->setWindow(c.hi, hu_);
     th_.process(st.th, rows, modal, gear, sel);
     std::swap(hu_, hu_last_);
     strutInputs(gear, hu_);
+    before = pass == 1 ? std::numeric_limits<double>::infinity() : change;
     change = 0.0;
     for (int i = 0; i < rows; ++i) {
       for (int g = 0; g < ng; ++g) change = std::max(change, std::abs(hu_.data(i, g) - hu_last_.data(i, g)) / scale_[g]);
     }
-    if (change <= a_.iteration_tolerance || hi_->modes() == 0) break;
+    if ((exact && change <= a_.iteration_tolerance) || hi_->modes() == 0) break;
     if (pass < most && mix_) {
       // The next pass's input: Anderson's mix of the passes so far (the residual weighed
       // as the change is, per gear against its scale); the lift's column stays exact.
@@ -734,11 +761,13 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
     }
   }
   // The higher modes go on with the strut forces of the last pass (the synthesis's).
+  hi_->setBetween(synth::BetweenSamples::Exact);
   hi_->setWindow(c.hi, hu_);
   hi_->commit(c.hi);
   ++c.windows;
   c.iterations += pass;
   c.most_iterations = std::max<long>(c.most_iterations, pass);
+  c.last_passes = pass;
 }
 
 void Simulation::firstCorrection(SimulationState& st, int rows, timehist::RowSelection sel) {

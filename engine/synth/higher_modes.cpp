@@ -9,6 +9,12 @@
 
 namespace taxidyn::synth {
 
+namespace {
+// The exact modes up to the sample grid's Nyquist frequency (ω·dt ≤ π, the default
+// quasi-static cutoff) in the series: no exp or sincos per mode at an evaluation.
+constexpr double kSeriesUpTo = 3.1415926535897932 * (1.0 + 1e-12);
+}  // namespace
+
 HigherModes::Split HigherModes::split(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta,
                                       const Eigen::VectorXd& gen_mass, const Eigen::MatrixXd& participation,
                                       const Eigen::MatrixXd& rows, double above) {
@@ -61,7 +67,7 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
       flex_(std::move(s.flex)),
       part_(std::move(s.part)),
       rows_(std::move(s.rows)),
-      ir_(s.omega, s.zeta, s.mass, rows_, dt, part_) {
+      ir_(s.omega, s.zeta, s.mass, rows_, dt, part_, kSeriesUpTo) {
   const Eigen::VectorXd &omega = s.omega, &zeta = s.zeta, &gen_mass = s.mass;
   const Eigen::MatrixXd& participation = part_;
   const Eigen::MatrixXd& rows = rows_;
@@ -80,6 +86,7 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
   }
   u_.setZero(window + 2, participation.cols());
   cur_x_.setZero(2, m_);
+  exact_capable_ = between == BetweenSamples::Exact;
   if (between == BetweenSamples::Exact) {
     // Samples n0 − 1 … n0 + window + 1: the window's, the next window's first, and the
     // one after (the interval the time history may end in).
@@ -90,12 +97,18 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
   f1_.setZero(m_);
   between_ = between;
   step_x_.setZero(2, m_);
-  if (between_ == BetweenSamples::Hermite) {
+  {  // Hermite's buffers (an Exact one may be switched to it: setBetween())
     samples_.setZero(window + 3, 2 * ng_);
     last_x_.setZero(2, m_);
     w_.setZero(ng_);
     wd_.setZero(ng_);
   }
+}
+
+void HigherModes::setBetween(BetweenSamples between) {
+  if (between == BetweenSamples::Exact && !exact_capable_)
+    throw std::logic_error("HigherModes::setBetween: built for the Hermite interpolant only");
+  between_ = between;
 }
 
 HigherModesState HigherModes::initialState() const {

@@ -63,8 +63,9 @@ double dotPair(int n, const double* __restrict a, const double* __restrict x, co
 
 IntervalResponse::IntervalResponse(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta,
                                    const Eigen::VectorXd& gen_mass, const Eigen::MatrixXd& out_rows, double h,
-                                   const Eigen::MatrixXd& participation)
+                                   const Eigen::MatrixXd& participation, double series_max)
     : m_(static_cast<int>(omega.size())), r_(static_cast<int>(out_rows.rows())), h_(h) {
+  if (!(series_max >= 0.0 && series_max <= kSeriesLimit)) invalid("series_max must be in [0, kSeriesLimit]");
   if (!(h > 0.0) || !std::isfinite(h)) invalid("the interval h must be positive and finite");
   if (zeta.size() != m_ || gen_mass.size() != m_)
     invalid("omega, zeta and gen_mass must have one entry per mode");
@@ -91,7 +92,7 @@ IntervalResponse::IntervalResponse(const Eigen::VectorXd& omega, const Eigen::Ve
     sigma_(j) = w == 0.0 ? 0.0 : z * w;
     minv_(j) = 1.0 / M;
     const double wh = w * h;
-    if (wh <= kSeriesMax) {
+    if (wh <= series_max || w == 0.0) {
       ser_.push_back(j);
       deg[j] = seriesDegree(wh);
     } else {
@@ -105,13 +106,14 @@ IntervalResponse::IntervalResponse(const Eigen::VectorXd& omega, const Eigen::Ve
   const int ni = static_cast<int>(part_.cols());
   nser_ = ms > 0 ? deg[ser_[0]] : 3;
   const int N = nser_;
-  cnt_.assign(N + 1, 0);
-  off_.assign(N + 2, 0);
-  for (int k = 0; k <= N; ++k) {
-    while (cnt_[k] < ms && deg[ser_[cnt_[k]]] >= k) ++cnt_[k];
-    off_[k + 1] = off_[k] + cnt_[k];
+  // Per series mode (by position i) its coefficients k ≤ N_i at moff_[i] + k.
+  sdeg_.assign(ms, 0);
+  moff_.assign(ms + 1, 0);
+  for (int i = 0; i < ms; ++i) {
+    sdeg_[i] = deg[ser_[i]];
+    moff_[i + 1] = moff_[i] + sdeg_[i] + 1;
   }
-  const size_t terms = static_cast<size_t>(off_[N + 1]);
+  const size_t terms = static_cast<size_t>(moff_[ms]);
   for (std::vector<double>* v : {&wq_, &wv_, &wf0_, &wf1_}) v->assign(terms * R, 0.0);
   abcd_.assign(terms * 4, 0.0);
   uf0_.assign(static_cast<size_t>(N + 1) * R * ni, 0.0);
@@ -132,12 +134,13 @@ IntervalResponse::IntervalResponse(const Eigen::VectorXd& omega, const Eigen::Ve
       d[3] = (b1 - 2.0 * u2 * d[2] - w2 * d[1]) * (1.0 / 6.0);
       for (int k = 2; k + 2 <= Ni; ++k)
         d[k + 2] = -(u2 * (k + 1) * d[k + 1] + w2 * d[k]) / static_cast<double>((k + 2) * (k + 1));
+      std::vector<double>& wt = c == 0 ? wq_ : c == 1 ? wv_ : c == 2 ? wf0_ : wf1_;
       for (int k = 0; k <= Ni; ++k) {
-        abcd_[4 * (static_cast<size_t>(off_[k]) + i) + c] = d[k];
-        std::vector<double>& wt = c == 0 ? wq_ : c == 1 ? wv_ : c == 2 ? wf0_ : wf1_;
+        const size_t at = static_cast<size_t>(moff_[i]) + k;
+        abcd_[4 * at + c] = d[k];
         for (int r = 0; r < R; ++r) {
           const double cd = out_rows(r, j) * d[k];
-          wt[static_cast<size_t>(R) * off_[k] + static_cast<size_t>(r) * cnt_[k] + i] = cd;
+          wt[at * R + r] = cd;
           // Per input: the forces are part·u, times h²/M in a0h², a1h³.
           if (c >= 2) {
             std::vector<double>& uf = c == 2 ? uf0_ : uf1_;
@@ -153,6 +156,7 @@ IntervalResponse::IntervalResponse(const Eigen::VectorXd& omega, const Eigen::Ve
   du_.assign(ni, 0.0);
   pq_.assign(static_cast<size_t>(N + 1) * R, 0.0);
   pv_.assign(static_cast<size_t>(N) * R, 0.0);
+
   for (std::vector<double>* v : {&tsig_, &twd_, &tp_, &tq_, &ta_, &tb_, &tpd_, &tqd_, &tiw2_, &tiwd_, &ea_, &eb_, &ec_, &es_,
                                  &tf0_, &tf1_})
     v->assign(mt, 0.0);
@@ -167,21 +171,47 @@ IntervalResponse::IntervalResponse(const Eigen::VectorXd& omega, const Eigen::Ve
   }
 }
 
+namespace {
+
+// pq[l] = Σ_i a_i·wa_i[l] + b_i·wb_i[l] over the modes i, l < their length (n_i + 1)·R:
+// mode by mode over its contiguous block (the coefficients of all outputs), the longest
+// first so that pq is set by the first. Built for AVX2 and the baseline without FMA
+// contraction (the file's flags): the same bits on either.
+#if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void weightedBlocks(int modes, const int* __restrict off, int R, const double* __restrict wa,
+                    const double* __restrict a, const double* __restrict wb, const double* __restrict b,
+                    double* __restrict pq, bool add) {
+  for (int i = 0; i < modes; ++i) {
+    const size_t o = static_cast<size_t>(off[i]) * R;
+    const int len = (off[i + 1] - off[i]) * R;
+    const double ai = a[i], bi = b[i];
+    const double* __restrict pa = wa + o;
+    const double* __restrict pb = wb + o;
+    if (i == 0 && !add) {
+      for (int l = 0; l < len; ++l) pq[l] = ai * pa[l] + bi * pb[l];
+    } else {
+      for (int l = 0; l < len; ++l) pq[l] += ai * pa[l] + bi * pb[l];
+    }
+  }
+}
+
+}  // namespace
+
 void IntervalResponse::beginSeries(const double* x) {
-  const int R = r_, N = nser_, ms = static_cast<int>(ser_.size());
+  const int ms = static_cast<int>(ser_.size());
   for (int i = 0; i < ms; ++i) {
     const int j = ser_[i];
     sq_[i] = x[2 * j];
     sv_[i] = x[2 * j + 1] * h_;
   }
-  for (int k = 0; k <= N; ++k) {
-    const int n = cnt_[k];
-    const size_t o = static_cast<size_t>(R) * off_[k];
-    for (int r = 0; r < R; ++r) {
-      const size_t at = o + static_cast<size_t>(r) * n;
-      pq_[static_cast<size_t>(k) * R + r] = dotPair(n, wq_.data() + at, sq_.data(), wv_.data() + at, sv_.data());
-    }
+  if (ms == 0) {
+    std::fill(pq_.begin(), pq_.end(), 0.0);
+    return;
   }
+  // The first (longest) mode's block covers every coefficient.
+  weightedBlocks(ms, moff_.data(), r_, wq_.data(), sq_.data(), wv_.data(), sv_.data(), pq_.data(), false);
 }
 
 void IntervalResponse::beginTrig(const double* x, const double* f0, const double* f1) {
@@ -242,14 +272,7 @@ void IntervalResponse::begin(const Eigen::Ref<const Eigen::MatrixXd>& x, const E
     sa0_[i] = f0(j) * hm;
     sa1_[i] = (f1(j) - f0(j)) * hm;
   }
-  for (int k = 0; k <= N; ++k) {
-    const int n = cnt_[k];
-    const size_t o = static_cast<size_t>(R) * off_[k];
-    for (int r = 0; r < R; ++r) {
-      const size_t at = o + static_cast<size_t>(r) * n;
-      pq_[static_cast<size_t>(k) * R + r] += dotPair(n, wf0_.data() + at, sa0_.data(), wf1_.data() + at, sa1_.data());
-    }
-  }
+  weightedBlocks(ms, moff_.data(), R, wf0_.data(), sa0_.data(), wf1_.data(), sa1_.data(), pq_.data(), true);
   from_inputs_ = false;
   for (int i = 0; i < mt; ++i) {
     tf0_[i] = f0(trig_[i]);
@@ -350,10 +373,9 @@ void IntervalResponse::state(double tau, Eigen::Ref<Eigen::MatrixXd> x) const {
       a1 = df * h2 * minv_(j);
     }
     // d_k of this mode, k ≤ its degree, by Horner from the top.
-    int Ni = 0;
-    while (Ni + 1 <= nser_ && i < cnt_[Ni + 1]) ++Ni;
+    const int Ni = sdeg_[i];
     auto dk = [&](int k) {
-      const double* w = abcd_.data() + 4 * (static_cast<size_t>(off_[k]) + i);
+      const double* w = abcd_.data() + 4 * (static_cast<size_t>(moff_[i]) + k);
       return w[0] * sq_[i] + w[1] * sv_[i] + w[2] * a0 + w[3] * a1;
     };
     double q = dk(Ni), v = Ni * q;

@@ -163,6 +163,22 @@ TEST(Hybrid, SteadyStateLoopDoesNotAllocate) {
       EXPECT_EQ(g_news.load(), 0) << method << " " << b;
     }
   }
+  // The iterative hybrid with quasi-static higher modes and cheap early passes (the
+  // reference refined to 600 elements: 160 modes, 51 of them above 2000 Hz).
+  const config::RunConfig cfg = taxidyn::testing::referenceConfig(
+      {"analysis.method=iterative", "structure.elements=600", "analysis.fd_modes=160", "motion.duration=3.0"});
+  const run::Model model = run::buildModel(cfg);
+  run::Simulation sim(model);
+  NullSink sink;
+  stream::Summary summary(sim.channelNames(), sim.staticValues());
+  const std::vector<stream::Sink*> sinks{&sink};
+  run::SimulationState st = sim.initialState();
+  sim.advance(st, sinks, &summary);
+  g_news = 0;
+  g_count = true;
+  while (!sim.finished(st)) sim.advance(st, sinks, &summary);
+  g_count = false;
+  EXPECT_EQ(g_news.load(), 0) << "iterative, 160 modes";
 }
 
 TEST(Hybrid, CoarserSynthesisStepIsWindowInvariantAndSecondOrder) {

@@ -212,6 +212,46 @@ TEST(Iterative, QuasiStaticHigherModesConvergeToTheExactOnesAsTheCutoffRises) {
   EXPECT_NE(e.detail().find("Nyquist"), std::string::npos) << e.detail();
 }
 
+TEST(Iterative, CheapEarlyPassesReachTheExactPassesFixedPoint) {
+  // With many exact higher modes (here 52: the reference refined to 600 elements, 60
+  // modes), the early passes see them through the cubic Hermite interpolant of their
+  // exact sample states (analysis.cheap_passes, default true), the last ones exactly: a
+  // window ends on an exact pass within the tolerance, so the answer is the exact
+  // passes' to the tolerance (of the static strut force).
+  const double tol = 1e-7;
+  const std::vector<std::string> fine{"analysis.method=iterative", "structure.elements=600", "analysis.fd_modes=60",
+                                      "motion.duration=3.0", "analysis.tolerance=1e-11",
+                                      "analysis.iteration_tolerance=1e-7"};
+  const Result exact = runSets(with(fine, {"analysis.cheap_passes=false"}));
+  const Result cheap = runSets(fine);
+  for (const char* g : {"nose", "main"}) {
+    const std::string name = std::string(g) + ".strut_force";
+    const size_t c = static_cast<size_t>(std::find(exact.out.names().begin(), exact.out.names().end(), name) -
+                                         exact.out.names().begin());
+    const double rel = maxAbsDiff(exact.out, cheap.out, name) / std::abs(exact.statics[c]);
+    std::printf("cheap early passes against exact ones: %s %.3e of its static strut force\n", name.c_str(), rel);
+    EXPECT_LT(rel, 3.0 * tol) << name;
+    EXPECT_GT(rel, 0.0) << name << ": the cheap passes ran";
+  }
+  std::printf("passes: exact %ld (%.3f a window), cheap early %ld (%.3f)\n", exact.stats.iterations,
+              static_cast<double>(exact.stats.iterations) / exact.stats.windows, cheap.stats.iterations,
+              static_cast<double>(cheap.stats.iterations) / cheap.stats.windows);
+  EXPECT_EQ(cheap.stats.unconverged, 0);
+  // And the run continues from a copied state bit for bit (the state carries the last
+  // window's pass count, which decides the next first pass).
+  const run::Model model = run::buildModel(taxidyn::testing::referenceConfig(fine));
+  run::Simulation sim(model);
+  MemorySink a, b;
+  run::SimulationState st = sim.initialState();
+  while (st.th.step < 9720) sim.advance(st, {&a}, nullptr);  // 2.43 s: the nose on the ramp
+  run::SimulationState copy = st;
+  while (!sim.finished(st)) sim.advance(st, {&a}, nullptr);
+  while (!sim.finished(copy)) sim.advance(copy, {&b}, nullptr);
+  const size_t n = b.rows.size();
+  ASSERT_GT(n, 100u);
+  for (size_t i = 0; i < n; ++i) ASSERT_EQ(a.rows[a.rows.size() - n + i], b.rows[i]) << i;
+}
+
 TEST(Iterative, TheHybridsDecouplingEstimateIsItsMeasuredErrorWithinAFactorThree) {
   // The first correction of the strut forces, run beside the plain hybrid, against the
   // plain hybrid's difference from direct-14 (on the output rows).
@@ -312,7 +352,7 @@ TEST(Iterative, ItsKeysAreRefusedWithOtherMethods) {
   const auto g = taxidyn::testing::configErrorOf(
       [] { taxidyn::testing::referenceConfig(with(kIterative, {"analysis.decoupling_estimate=true"})); });
   EXPECT_EQ(g.key(), "analysis.decoupling_estimate");
-  for (const char* key : {"analysis.iteration_window=64", "analysis.anderson_depth=3"}) {
+  for (const char* key : {"analysis.iteration_window=64", "analysis.anderson_depth=3", "analysis.cheap_passes=false"}) {
     const auto h = taxidyn::testing::configErrorOf([&] { taxidyn::testing::referenceConfig({key}); });
     EXPECT_EQ(h.key(), std::string(key).substr(0, std::string(key).find('='))) << key;
     EXPECT_NE(h.detail().find("only with method = \"iterative\""), std::string::npos) << h.detail();

@@ -185,6 +185,43 @@ TEST(IntervalResponse, InteriorStateIsExact) {
             << ", against RK4: " << worst_rk << "\n";
 }
 
+// With the series up to ω·h = π (what the iterative hybrid's exact modes use: every
+// mode below the sample grid's Nyquist frequency), the modes at 2 < ω·h ≤ π are summed
+// as series too, as exact as the trigonometric form (the terms add to ≤ e^π ≈ 23 times
+// the result).
+TEST(IntervalResponse, TheSeriesUpToPiIsAsExact) {
+  Modes md = testModes();
+  const int m = static_cast<int>(md.omega.size());
+  md.omega(m - 2) = 3.14159 / kH;  // one mode just below the limit, in place of one at 3.0
+  IntervalResponse ir(md.omega, md.zeta, md.mass, Eigen::MatrixXd::Identity(m, m), kH, Eigen::MatrixXd(), 3.1416);
+  int above2 = 0;
+  for (int j = 0; j < m; ++j) above2 += md.omega(j) * kH > 2.0;
+  EXPECT_EQ(ir.seriesModes(), m);
+  EXPECT_GT(above2, 3);
+  std::mt19937 rng(21);
+  Eigen::MatrixXd xt(2, m);
+  double worst = 0;
+  for (int trial = 0; trial < 4; ++trial) {
+    const Interval iv = randomInterval(md, rng);
+    ir.begin(iv.x, iv.f0, iv.f1);
+    for (double s : kInterior) {
+      ir.state(s * kH, xt);
+      Eigen::VectorXd y(m), yd(m);
+      ir.eval(s * kH, y, yd);
+      for (int j = 0; j < m; ++j) {
+        const Ref2 ref = subStep(md, iv, j, s * kH);
+        const double e = relErr(xt.col(j), ref);
+        const double ey = relErr(Eigen::Vector2d(y(j), yd(j)), ref);
+        worst = std::max({worst, e, ey});
+        EXPECT_LE(std::max(e, ey), 1e-12) << "mode " << j << " ωh " << md.omega(j) * kH << " τ/h " << s;
+      }
+    }
+  }
+  std::cout << "[ worst ] series to ωh = π against the sub-step recurrence: " << worst << "\n";
+  EXPECT_THROW(IntervalResponse(md.omega, md.zeta, md.mass, Eigen::MatrixXd::Identity(m, m), kH, Eigen::MatrixXd(), 4.0),
+               std::invalid_argument);
+}
+
 // A few outputs mixing all modes: y = C q and ẏ = C q̇ of the per-mode states, relative to
 // Σ_j |C_rj|·scale_j.
 TEST(IntervalResponse, OutputsAreTheWeightedSums) {

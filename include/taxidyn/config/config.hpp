@@ -61,6 +61,9 @@ struct AnalysisParams {
   // Passes whose inputs and strut forces Anderson's acceleration mixes into the next
   // pass's input (0: each pass takes the last one's strut forces) [-].
   int anderson_depth = 5;
+  // The early passes see the exact higher modes through the cubic Hermite interpolant of
+  // their sample states (with many of them: run::Simulation) [-].
+  bool cheap_passes = true;
   bool stop_unconverged = true;  // nonconvergence = "stop" (exit 3) or "warn" (go on, counted)
   // Hybrid: run the first correction of the iterative method beside it and report its
   // size per gear (the decoupling estimate) [-].

@@ -16,7 +16,7 @@ namespace taxidyn::run {
 // 4: its correlated rows (every channel and gear position at each channel's extremes).
 // 5: the time history's counters. 6: the coupling with the higher modes (iterative
 // hybrid; the hybrid's decoupling estimate).
-inline constexpr std::uint32_t kCheckpointVersion = 7;
+inline constexpr std::uint32_t kCheckpointVersion = 8;
 
 struct Checkpoint {
   std::uint64_t config_hash = 0;             // of the config text and its overrides

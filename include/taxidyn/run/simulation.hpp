@@ -111,6 +111,7 @@ struct CouplingState {
   std::vector<double> decoupling;     // hybrid: per gear the largest first correction [force]
   double failed_at = -1;              // hybrid: the shadow's time history failed here [time]
   long windows = 0, iterations = 0, most_iterations = 0, unconverged = 0;  // iterative
+  long last_passes = 0;  // iterative: the passes of the last iteration window
 };
 
 // Every stage's state at a window boundary: a copy is a checkpoint.
@@ -241,6 +242,7 @@ class Simulation {
   stream::Chunk modal_s_, gear_s_;                 // the shadow's chunks
   std::vector<double> scale_;                      // iterative: per gear, the scale of the change [force]
   std::unique_ptr<Anderson> mix_;                  // iterative: the passes' acceleration
+  bool cheap_passes_ = false;                      // iterative: early passes on the Hermite interpolant
   std::vector<double> mix_w_, mix_x_, mix_g_;      // its weights, last input and image (sample-major)
   CouplingState coupling_;                         // its counters after the last window
 };

@@ -51,6 +51,12 @@ class HigherModes : public timehist::AttachmentInput {
               BetweenSamples between = BetweenSamples::Exact,
               double quasi_static_above = std::numeric_limits<double>::infinity());
 
+  // From the next setWindow() on (one built Exact may switch to Hermite and back; one
+  // built Hermite only stays so: std::logic_error). The states on the samples are the
+  // same bits either way.
+  void setBetween(BetweenSamples between);
+  BetweenSamples between() const { return between_; }
+
   int modes() const { return m_ + n_qs_; }  // every mode, dynamic or quasi-static
   int dynamicModes() const { return m_; }   // those with their exact response
   int quasiStaticModes() const { return n_qs_; }
@@ -110,6 +116,7 @@ class HigherModes : public timehist::AttachmentInput {
   // Exact: the window's states at samples n0 − 1 + r, r < cached_ (row r: 2 × modes).
   std::vector<double> xs_;
   int cache_rows_ = 0, cached_ = 0;
+  bool exact_capable_ = false;  // built Exact (xs_ sized)
   Eigen::MatrixXd cur_x_;  // 2 × modes at sample cur_k_ (Hermite's sweep; past the kept samples)
   long cur_k_ = 0, begun_ = 0;
   bool has_begun_ = false;

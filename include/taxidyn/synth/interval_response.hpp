@@ -7,7 +7,8 @@
 // the modes it does not integrate). The state at τ = h is discretize()'s recurrence.
 //
 // Per interval, begin() does everything that does not depend on τ; eval() then costs
-//  - nothing per mode for the modes with ω·h ≤ kSeriesMax (rigid modes included): their
+//  - nothing per mode for the modes with ω·h ≤ series_max (default kSeriesMax; rigid
+//    modes included): their
 //    exact response over the interval is an entire function of τ whose Taylor series,
 //    from the ODE's own recurrence, is summed to round-off (each mode to its own degree,
 //    set by its ω·h). The coefficients are linear in the interval's initial state and
@@ -16,7 +17,7 @@
 //    given the participation, summed per input), so that begin() is a weighted sum of
 //    the modes' states and eval() one polynomial per output (degree seriesOrder(), ~25).
 //    No (1 − cos)/ω² cancellation: small ω·τ loses nothing.
-//  - one exp and one sincos per mode for the others (ω·h > kSeriesMax), vectorized
+//  - one exp and one sincos per mode for the others (ω·h > series_max), vectorized
 //    across the modes (vm::expCosSin):
 //    q = e^{−ζωτ}(P cos ω_dτ + Q sin ω_dτ) + α + β·τ, where the particular solution's
 //    α, β ≤ the interval's scale / (ω·h)² cancel nothing at these ω·h.
@@ -28,8 +29,11 @@ namespace taxidyn::synth {
 
 class IntervalResponse {
  public:
-  // Modes with ω·h at most this are summed as a Taylor series (see above).
+  // Modes with ω·h at most this are summed as a Taylor series by default (see above): up
+  // to it the terms' magnitudes add to at most e^{ω·h} ≈ 7.4 times the sum. Up to π (a
+  // mode at the sample grid's Nyquist frequency) they add to 23 times it, for ~35 terms.
   static constexpr double kSeriesMax = 2.0;
+  static constexpr double kSeriesLimit = 3.2;  // the most series_max may be
 
   // Per mode: omega ≥ 0 [rad/time], 0 ≤ zeta < 1 [-], gen_mass > 0 [mass]; out_rows:
   // outputs × modes (e.g. the mode shapes at the gear attachments); h > 0: the sample
@@ -39,13 +43,13 @@ class IntervalResponse {
   // (modes × inputs, optional): the modal forces per unit input, for beginInputs().
   IntervalResponse(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta,
                    const Eigen::VectorXd& gen_mass, const Eigen::MatrixXd& out_rows, double h,
-                   const Eigen::MatrixXd& participation = Eigen::MatrixXd());
+                   const Eigen::MatrixXd& participation = Eigen::MatrixXd(), double series_max = kSeriesMax);
 
   int modes() const { return m_; }
   int outputs() const { return r_; }
   int inputs() const { return static_cast<int>(part_.cols()); }
   double step() const { return h_; }
-  int seriesModes() const { return static_cast<int>(ser_.size()); }  // ω·h ≤ kSeriesMax
+  int seriesModes() const { return static_cast<int>(ser_.size()); }  // ω·h ≤ series_max
   int seriesOrder() const { return nser_; }  // degree of the summed polynomial
 
   // Sets the interval: x is 2 × modes, [q; q̇] at t_n; f0, f1 the modal forces at t_n and
@@ -77,15 +81,15 @@ class IntervalResponse {
   Eigen::VectorXd omega_, sigma_, minv_;  // ω, ζω, 1/M per mode
   Eigen::MatrixXd part_;                  // modes × inputs (beginInputs())
   std::vector<int> ser_, trig_;           // the modes of each kind (ser_: by degree, highest first)
-  // Series modes, by position i in ser_ (its degree N_i: the modes with N_i ≥ k are the
-  // first cnt_[k]). The scaled Taylor coefficient d_k = c_k·h^k of q (s = τ/h) is
+  // Series modes, by position i in ser_ (its degree N_i = sdeg_[i], highest first). The
+  // scaled Taylor coefficient d_k = c_k·h^k of q (s = τ/h) is
   //   d_k = A_k·q0 + B_k·q̇0h + C_k·a0h² + D_k·a1h³
   // (a0h² = f0·h²/M, a1h³ = (f1 − f0)·h²/M); wq_, wv_, wf0_, wf1_ hold the output rows
-  // times A, B, C, D at [R·off_[k] + r·cnt_[k] + i], and uf0_, uf1_ the sums over the
-  // modes of the last two times their participation, at [(k·R + r)·inputs + g].
-  std::vector<int> cnt_, off_;
+  // times A, B, C, D at [(moff_[i] + k)·R + r], k ≤ N_i, and uf0_, uf1_ the sums over
+  // the modes of the last two times their participation, at [(k·R + r)·inputs + g].
+  std::vector<int> sdeg_, moff_;
   std::vector<double> wq_, wv_, wf0_, wf1_, uf0_, uf1_;
-  std::vector<double> abcd_;  // A, B, C, D themselves (state()): [4·(off_[k] + i) + 0 … 3]
+  std::vector<double> abcd_;  // A, B, C, D themselves (state()): [4·(moff_[i] + k) + 0 … 3]
   // This interval's per series mode: q0, q̇0·h, a0h², a1h³ (the last two kept only by
   // begin(); beginInputs() keeps u0 and u1 − u0 in u0_, du_).
   std::vector<double> sq_, sv_, sa0_, sa1_, u0_, du_;
