@@ -60,6 +60,23 @@ int iterate(Anderson* acc, G&& g, Eigen::VectorXd& x, double tol, int most) {
   return most + 1;
 }
 
+// The plain iteration and Anderson(depth) from x = 0 to the residual tol: their counts
+// of evaluations and last inputs.
+struct Both {
+  int plain, anderson;
+  Eigen::VectorXd x_plain, x_anderson;
+};
+template <class G>
+Both plainAndAnderson(int n, int depth, G&& g, double tol, int most) {
+  Both r{0, 0, Eigen::VectorXd::Zero(n), Eigen::VectorXd::Zero(n)};
+  r.plain = iterate(nullptr, g, r.x_plain, tol, most);
+  Anderson acc(n, depth);
+  const std::vector<double> w(n, 1.0);
+  acc.reset(n, w.data());
+  r.anderson = iterate(&acc, g, r.x_anderson, tol, most);
+  return r;
+}
+
 }  // namespace
 
 TEST(Anderson, KeepingEveryDifferenceItSolvesALinearFixedPointInNPlusOneSteps) {
@@ -83,13 +100,10 @@ TEST(Anderson, WithAFewDifferencesItNeedsFarFewerStepsThanThePlainIteration) {
   // hybrid's mostly does): the plain iteration gains a factor 0.95 a step.
   const int n = 200;
   const Linear p(n, 0.0, 0.95, 2);
-  auto g = [&](const Eigen::VectorXd& v, Eigen::VectorXd& out) { out = p.a * v + p.b; };
-  Eigen::VectorXd x0 = Eigen::VectorXd::Zero(n), x1 = x0;
-  const int plain = iterate(nullptr, g, x0, 1e-9, 5000);
-  Anderson acc(n, 5);
-  const std::vector<double> w(n, 1.0);
-  acc.reset(n, w.data());
-  const int anderson = iterate(&acc, g, x1, 1e-9, 5000);
+  const Both r = plainAndAnderson(n, 5, [&](const Eigen::VectorXd& v, Eigen::VectorXd& out) { out = p.a * v + p.b; },
+                                  1e-9, 5000);
+  const int plain = r.plain, anderson = r.anderson;
+  const Eigen::VectorXd &x0 = r.x_plain, &x1 = r.x_anderson;
   const double scale = p.fixed.lpNorm<Eigen::Infinity>();
   const double e0 = (x0 - p.fixed).lpNorm<Eigen::Infinity>() / scale, e1 = (x1 - p.fixed).lpNorm<Eigen::Infinity>() / scale;
   std::printf("eigenvalues 0 … 0.95, n = %d: plain %d evaluations (%.2e), Anderson(5) %d (%.2e)\n", n, plain, e0, anderson, e1);
@@ -106,12 +120,9 @@ TEST(Anderson, OnANonlinearContractionItFindsItsFixedPoint) {
   auto g = [&](const Eigen::VectorXd& v, Eigen::VectorXd& out) {
     for (int i = 0; i < n; ++i) out(i) = 0.5 * std::cos(v((i + 1) % n)) + 0.3 * std::tanh(v((i + n - 1) % n)) + c(i);
   };
-  Eigen::VectorXd x0 = Eigen::VectorXd::Zero(n), x1 = x0;
-  const int plain = iterate(nullptr, g, x0, 1e-13, 1000);
-  Anderson acc(n, 4);
-  const std::vector<double> w(n, 1.0);
-  acc.reset(n, w.data());
-  const int anderson = iterate(&acc, g, x1, 1e-13, 1000);
+  const Both r = plainAndAnderson(n, 4, g, 1e-13, 1000);
+  const int plain = r.plain, anderson = r.anderson;
+  const Eigen::VectorXd &x0 = r.x_plain, &x1 = r.x_anderson;
   Eigen::VectorXd gx(n);
   g(x1, gx);
   std::printf("nonlinear: plain %d evaluations, Anderson(4) %d; residual %.2e, %.2e from the plain answer\n", plain,

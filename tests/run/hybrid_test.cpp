@@ -141,44 +141,45 @@ TEST(Hybrid, ContinuingFromACopiedStateIsBitIdentical) {
   }
 }
 
-TEST(Hybrid, SteadyStateLoopDoesNotAllocate) {
-  // The hybrid runs its decoupling estimate (a second time history) beside it.
-  for (const char* method : {"hybrid", "time-history", "iterative"}) {
-    for (const char* b : {"recurrence", "fft", "split"}) {
-      const config::RunConfig cfg = taxidyn::testing::referenceConfig(
-          hybrid({std::string("analysis.method=") + method, std::string("analysis.synth=") + b, "analysis.window=1024"}));
-      const run::Model model = run::buildModel(cfg);
-      run::Simulation sim(model);
-      NullSink sink;
-      stream::CsvSink csv(::testing::TempDir() + "/taxidyn_noalloc.csv");
-      stream::Summary summary(sim.channelNames(), sim.staticValues());
-      const std::vector<stream::Sink*> sinks{&sink, &csv};
-      csv.begin(sim.channelNames());
-      run::SimulationState st = sim.initialState();
-      sim.advance(st, sinks, &summary);
-      g_news = 0;
-      g_count = true;
-      while (!sim.finished(st)) sim.advance(st, sinks, &summary);
-      g_count = false;
-      EXPECT_EQ(g_news.load(), 0) << method << " " << b;
-    }
-  }
-  // The iterative hybrid with quasi-static higher modes and cheap early passes (the
-  // reference refined to 600 elements: 160 modes, 51 of them above 2000 Hz).
-  const config::RunConfig cfg = taxidyn::testing::referenceConfig(
-      {"analysis.method=iterative", "structure.elements=600", "analysis.fd_modes=160", "motion.duration=3.0"});
+// Heap allocations after the first window of a run of cfg, into a null sink (and a CSV
+// file's, with_csv) and a summary.
+long steadyStateAllocations(const config::RunConfig& cfg, bool with_csv) {
   const run::Model model = run::buildModel(cfg);
   run::Simulation sim(model);
   NullSink sink;
+  stream::CsvSink csv(::testing::TempDir() + "/taxidyn_noalloc.csv");
   stream::Summary summary(sim.channelNames(), sim.staticValues());
-  const std::vector<stream::Sink*> sinks{&sink};
+  std::vector<stream::Sink*> sinks{&sink};
+  if (with_csv) {
+    sinks.push_back(&csv);
+    csv.begin(sim.channelNames());
+  }
   run::SimulationState st = sim.initialState();
   sim.advance(st, sinks, &summary);
   g_news = 0;
   g_count = true;
   while (!sim.finished(st)) sim.advance(st, sinks, &summary);
   g_count = false;
-  EXPECT_EQ(g_news.load(), 0) << "iterative, 160 modes";
+  return g_news.load();
+}
+
+TEST(Hybrid, SteadyStateLoopDoesNotAllocate) {
+  // The hybrid runs its decoupling estimate (a second time history) beside it.
+  for (const char* method : {"hybrid", "time-history", "iterative"}) {
+    for (const char* b : {"recurrence", "fft", "split"}) {
+      const config::RunConfig cfg = taxidyn::testing::referenceConfig(
+          hybrid({std::string("analysis.method=") + method, std::string("analysis.synth=") + b, "analysis.window=1024"}));
+      EXPECT_EQ(steadyStateAllocations(cfg, true), 0) << method << " " << b;
+    }
+  }
+  // The iterative hybrid with quasi-static higher modes and cheap early passes (the
+  // reference refined to 600 elements: 160 modes, 51 of them above 2000 Hz).
+  EXPECT_EQ(steadyStateAllocations(taxidyn::testing::referenceConfig({"analysis.method=iterative",
+                                                                      "structure.elements=600",
+                                                                      "analysis.fd_modes=160", "motion.duration=3.0"}),
+                                   false),
+            0)
+      << "iterative, 160 modes";
 }
 
 TEST(Hybrid, CoarserSynthesisStepIsWindowInvariantAndSecondOrder) {

@@ -48,6 +48,14 @@ double maxAbsDiff(const MemorySink& a, const MemorySink& b, const std::string& n
   return d;
 }
 
+// Largest |a − b| of a gear's strut force over its static value in a (the iteration's measure).
+double strutForceDiff(const Result& a, const Result& b, const std::string& gear) {
+  const std::string name = gear + ".strut_force";
+  const size_t c =
+      static_cast<size_t>(std::find(a.out.names().begin(), a.out.names().end(), name) - a.out.names().begin());
+  return maxAbsDiff(a.out, b.out, name) / std::abs(a.statics[c]);
+}
+
 const std::vector<std::string> kDirect14{"analysis.method=time-history", "analysis.th_modes=14"};
 const std::vector<std::string> kIterative{"analysis.method=iterative", "analysis.th_modes=8", "analysis.fd_modes=14"};
 
@@ -128,9 +136,7 @@ TEST(Iterative, WindowLengthChangesNothingBeyondTheIterationTolerance) {
     const Result r = runSets(with(kIterative, with(common, w)));
     for (const char* g : {"nose", "main"}) {
       const std::string name = std::string(g) + ".strut_force";
-      const size_t c = static_cast<size_t>(std::find(ref.out.names().begin(), ref.out.names().end(), name) -
-                                           ref.out.names().begin());
-      const double rel = maxAbsDiff(ref.out, r.out, name) / std::abs(ref.statics[c]);
+      const double rel = strutForceDiff(ref, r, g);
       std::printf("%s vs window 128: %s %.3e of its static strut force (tolerance %.0e); %.3f passes per "
                   "iteration window\n", what.c_str(), name.c_str(), rel, tol,
                   static_cast<double>(r.stats.iterations) / r.stats.windows);
@@ -150,9 +156,7 @@ TEST(Iterative, AndersonsMixOfThePassesConvergesToTheSameAnswerInFewerPasses) {
   const Result mixed = runSets(with(kIterative, common));
   for (const char* g : {"nose", "main"}) {
     const std::string name = std::string(g) + ".strut_force";
-    const size_t c = static_cast<size_t>(std::find(plain.out.names().begin(), plain.out.names().end(), name) -
-                                         plain.out.names().begin());
-    const double rel = maxAbsDiff(plain.out, mixed.out, name) / std::abs(plain.statics[c]);
+    const double rel = strutForceDiff(plain, mixed, g);
     std::printf("Anderson against the plain passes: %s %.3e of its static strut force\n", name.c_str(), rel);
     EXPECT_LT(rel, 3.0 * tol) << name;
   }
@@ -183,14 +187,7 @@ TEST(Iterative, QuasiStaticHigherModesConvergeToTheExactOnesAsTheCutoffRises) {
   EXPECT_EQ(maxRelDiff(exact.out, none.out), 0.0);
   // The strut forces' difference, of their static values (the iteration's measure).
   auto strutDiff = [&](const Result& r) {
-    double worst = 0;
-    for (const char* g : {"nose", "main"}) {
-      const std::string name = std::string(g) + ".strut_force";
-      const size_t c = static_cast<size_t>(std::find(exact.out.names().begin(), exact.out.names().end(), name) -
-                                           exact.out.names().begin());
-      worst = std::max(worst, maxAbsDiff(exact.out, r.out, name) / std::abs(exact.statics[c]));
-    }
-    return worst;
+    return std::max(strutForceDiff(exact, r, "nose"), strutForceDiff(exact, r, "main"));
   };
   std::vector<double> err;
   for (const char* hz : {"2000", "3000", "4000"}) {  // 51, 26, 6 modes quasi-static
@@ -226,9 +223,7 @@ TEST(Iterative, CheapEarlyPassesReachTheExactPassesFixedPoint) {
   const Result cheap = runSets(fine);
   for (const char* g : {"nose", "main"}) {
     const std::string name = std::string(g) + ".strut_force";
-    const size_t c = static_cast<size_t>(std::find(exact.out.names().begin(), exact.out.names().end(), name) -
-                                         exact.out.names().begin());
-    const double rel = maxAbsDiff(exact.out, cheap.out, name) / std::abs(exact.statics[c]);
+    const double rel = strutForceDiff(exact, cheap, g);
     std::printf("cheap early passes against exact ones: %s %.3e of its static strut force\n", name.c_str(), rel);
     EXPECT_LT(rel, 3.0 * tol) << name;
     EXPECT_GT(rel, 0.0) << name << ": the cheap passes ran";
