@@ -757,11 +757,12 @@ AnalysisParams readAnalysis(TableReader& root, int dofs, const timehist::MotionP
   if (r.has("quasi_static_above") && a.method == Method::TimeHistory)
     r.fail("quasi_static_above", r.seen("quasi_static_above", 0.0),
            "only with method = \"iterative\" or \"hybrid\" (the higher modes' coupling)");
-  a.quasi_static_above = r.real("quasi_static_above", {Sign::Positive, "1/time"}, 0.5 / a.dt);
-  // Below the sample grid's Nyquist frequency a mode's response to the held forces is not
-  // its static one: it would be wrong, and (its rate answering at once to the forces' slope)
-  // could keep the passes from converging.
-  if (a.quasi_static_above < 0.5 / a.dt * (1.0 - 1e-12))
+  // Left 0 (the Nyquist frequency, run::Simulation) unless given. Below the sample grid's
+  // Nyquist frequency a mode's response to the held forces is not its static one: it
+  // would be wrong, and (its rate answering at once to the forces' slope) could keep the
+  // passes from converging.
+  a.quasi_static_above = r.real("quasi_static_above", {Sign::Positive, "1/time"}, 0.0);
+  if (a.quasi_static_above != 0 && a.quasi_static_above < 0.5 / a.dt * (1.0 - 1e-12))
     r.fail("quasi_static_above", r.seen("quasi_static_above", a.quasi_static_above),
            "at least the Nyquist frequency 1/(2·dt) = " + shortest(0.5 / a.dt) + " [1/time]");
   r.finish();

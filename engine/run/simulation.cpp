@@ -29,10 +29,6 @@ namespace {
 constexpr double kCheapUntil = 10.0;
 // ... and see them through the Hermite interpolant before, with this many exact modes or more.
 constexpr int kCheapFrom = 24;
-}  // namespace
-
-
-namespace {
 
 import::FeImportParams feParams(const config::RunConfig& cfg) {
   import::FeImportParams p;
@@ -394,7 +390,7 @@ Simulation::Simulation(const Model& model)
   if (hybrid_) backend_ = chooseBackend(cfg.analysis.synth, load_modes_, ng, loads_.channels(), cfg.analysis);
   a_ = cfg.analysis;
   a_.tolerance = toleranceInUse(a_);
-  if (!(a_.quasi_static_above > 0)) a_.quasi_static_above = 0.5 / a_.dt;  // the Nyquist frequency
+  if (a_.quasi_static_above == 0) a_.quasi_static_above = 0.5 / a_.dt;  // the default: the Nyquist frequency
   if (a_.window == 0) a_.window = hybrid_ && backend_ != synth::Backend::Recurrence ? kFftWindow : kShortWindow;
   const int w = a_.window;
   const int pl = load_modes_.modes();
@@ -479,13 +475,13 @@ Simulation::Simulation(const Model& model)
       for (double& sc : scale_) sc = std::max(sc, 1e-3 * big);
       const int depth = a_.anderson_depth;
       if (depth > 0 && m_hi > 0) {
+        // Over the inputs' rows as they are (sample-major): the gears' columns weighed
+        // against their scale; the lift's (exact, the same in every pass) adds nothing.
         const int span = std::min(a_.iteration_window, w);
-        mix_ = std::make_unique<Anderson>(span * ng, depth);
-        mix_w_.resize(static_cast<size_t>(span) * ng);
+        mix_ = std::make_unique<Anderson>(span * ni, depth);
+        mix_w_.assign(static_cast<size_t>(span) * ni, 1.0);
         for (int i = 0; i < span; ++i)
-          for (int g = 0; g < ng; ++g) mix_w_[static_cast<size_t>(i) * ng + g] = 1.0 / scale_[g];
-        mix_x_.assign(mix_w_.size(), 0.0);
-        mix_g_.assign(mix_w_.size(), 0.0);
+          for (int g = 0; g < ng; ++g) mix_w_[static_cast<size_t>(i) * ni + g] = 1.0 / scale_[g];
       }
     } else {
       shadow_ = std::make_unique<timehist::TimeHistory>(th_modes_, cfg.gears, model.statics, model.tracks, cfg.motion,
@@ -728,18 +724,11 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
     if ((exact && change <= a_.iteration_tolerance) || hi_->modes() == 0) break;
     if (pass < most && mix_) {
       // The next pass's input: Anderson's mix of the passes so far (the residual weighed
-      // as the change is, per gear against its scale); the lift's column stays exact.
-      if (pass == 1) mix_->reset(rows * ng, mix_w_.data());
-      for (int i = 0; i < rows; ++i) {
-        for (int g = 0; g < ng; ++g) {
-          mix_x_[static_cast<size_t>(i) * ng + g] = hu_last_.data(i, g);
-          mix_g_[static_cast<size_t>(i) * ng + g] = hu_.data(i, g);
-        }
-      }
-      mix_->step(mix_x_.data(), mix_g_.data(), mix_g_.data());
-      for (int i = 0; i < rows; ++i) {
-        for (int g = 0; g < ng; ++g) hu_.data(i, g) = mix_g_[static_cast<size_t>(i) * ng + g];
-      }
+      // as the change is, per gear against its scale), in place of this pass's forces.
+      // The lift's column, the same in every pass, has no residual and stays exact.
+      const int n = rows * static_cast<int>(hu_.data.cols());
+      if (pass == 1) mix_->reset(n, mix_w_.data());
+      mix_->step(hu_last_.data.data(), hu_.data.data(), hu_.data.data());
     }
     if (pass == most) {
       const double t0 = hu_.time(0), t1 = hu_.time(rows - 1);

@@ -148,17 +148,15 @@ void HigherModes::sweep() {
   // history ends on sample n0 + rows, the next window's first, and may evaluate there.
   modalForce(cur_k_, f0_);
   for (int r = 0;; ++r) {
-    project(cur_x_, w_, wd_);
+    project(cur_x_.data(), w_.data(), wd_.data());
     for (int g = 0; g < ng_; ++g) {
       samples_(r, g) = w_(g);
       samples_(r, ng_ + g) = wd_(g);
     }
     if (r == rows_in_) last_x_ = cur_x_;  // sample n0 + rows − 1
     if (r == rows_in_ + 2) break;
-    modalForce(cur_k_ + 1, f1_);
-    step(cur_x_.data(), step_x_.data());
+    step(cur_k_, cur_x_.data(), step_x_.data());
     cur_x_.swap(step_x_);
-    f0_.swap(f1_);
     ++cur_k_;
   }
 }
@@ -180,9 +178,13 @@ long HigherModes::interval(double t, double& tau) const {
   return k;
 }
 
-void HigherModes::modalForce(long k, Eigen::VectorXd& f) const {
+long HigherModes::inputRow(long k) const {
   // Rows beyond the extrapolated one hold it.
-  const long r = std::min<long>(k - (n0_ - 1), rows_in_ + 1);
+  return std::min<long>(k - (n0_ - 1), rows_in_ + 1);
+}
+
+void HigherModes::modalForce(long k, Eigen::VectorXd& f) const {
+  const long r = inputRow(k);
   if (m_ == 0) return;
   // A few inputs: by hand (Eigen's matrix-vector product costs more at these sizes).
   const double* u = &u_(r, 0);
@@ -203,10 +205,7 @@ const double* HigherModes::stateAt(long k) {
     modalForce(n0_ - 1 + cached_ - 1, f0_);
     for (; cached_ <= r && cached_ < cache_rows_; ++cached_) {
       const double* x = xs_.data() + static_cast<size_t>(cached_ - 1) * 2 * m_;
-      double* o = xs_.data() + static_cast<size_t>(cached_) * 2 * m_;
-      modalForce(n0_ - 1 + cached_, f1_);
-      step(x, o);
-      f0_.swap(f1_);
+      step(n0_ - 1 + cached_ - 1, x, xs_.data() + static_cast<size_t>(cached_) * 2 * m_);
     }
     if (r < cached_) return xs_.data() + static_cast<size_t>(r) * 2 * m_;
   }
@@ -215,12 +214,9 @@ const double* HigherModes::stateAt(long k) {
   std::copy(last, last + 2 * m_, cur_x_.data());
   cur_k_ = n0_ - 1 + cached_ - 1;
   modalForce(cur_k_, f0_);
-  while (cur_k_ < k) {
-    modalForce(cur_k_ + 1, f1_);
-    step(cur_x_.data(), step_x_.data());
+  for (; cur_k_ < k; ++cur_k_) {
+    step(cur_k_, cur_x_.data(), step_x_.data());
     cur_x_.swap(step_x_);
-    f0_.swap(f1_);
-    ++cur_k_;
   }
   return cur_x_.data();
 }
@@ -268,14 +264,16 @@ void stepKernel(int m, const double* const* c, const double* __restrict f0, cons
 
 }  // namespace
 
-void HigherModes::project(const Eigen::MatrixXd& x, Eigen::VectorXd& w, Eigen::VectorXd& wd) const {
-  for (int g = 0; g < ng_; ++g) projectKernel(m_, rows2_.data() + static_cast<size_t>(g) * 2 * m_, x.data(), w(g), wd(g));
+void HigherModes::project(const double* x, double* w, double* wd) const {
+  for (int g = 0; g < ng_; ++g) projectKernel(m_, rows2_.data() + static_cast<size_t>(g) * 2 * m_, x, w[g], wd[g]);
 }
 
-void HigherModes::step(const double* x, double* out) const {
+void HigherModes::step(long k, const double* x, double* out) {
+  modalForce(k + 1, f1_);
   const double* c[8];
   for (int i = 0; i < 8; ++i) c[i] = coef_[i].data();
   stepKernel(m_, c, f0_.data(), f1_.data(), x, out);
+  f0_.swap(f1_);
 }
 
 void HigherModes::from(double) {
@@ -283,9 +281,8 @@ void HigherModes::from(double) {
 }
 
 void HigherModes::addQuasiStatic(long k, double tau, double* w, double* wd) const {
-  // The held inputs of interval k (rows beyond the extrapolated one hold it, as
-  // modalForce() does), at τ.
-  const long r0 = std::min<long>(k - (n0_ - 1), rows_in_ + 1), r1 = std::min<long>(r0 + 1, rows_in_ + 1);
+  // The held inputs of interval k, at τ.
+  const long r0 = inputRow(k), r1 = inputRow(k + 1);
   const int ni = static_cast<int>(flex_.cols());
   const double a = tau / dt_;
   for (int g = 0; g < ng_; ++g) {
@@ -329,16 +326,11 @@ void HigherModes::dynamicAt(long k, double tau, double* w, double* wd) {
   }
   const double* x = stateAt(k);
   if (std::abs(tau) <= 1e-9 * dt_) {
-    // On a sample: the state there.
-    for (int g = 0; g < ng_; ++g)
-      projectKernel(m_, rows2_.data() + static_cast<size_t>(g) * 2 * m_, x, w[g], wd[g]);
+    project(x, w, wd);  // on a sample: the state there
     return;
   }
   if (!has_begun_ || begun_ != k) {
-    // The inputs at k and k + 1 (rows beyond the extrapolated one hold it, as in
-    // modalForce()).
-    const long r0 = std::min<long>(k - (n0_ - 1), rows_in_ + 1), r1 = std::min<long>(r0 + 1, rows_in_ + 1);
-    ir_.beginInputs(x, &u_(r0, 0), &u_(r1, 0));
+    ir_.beginInputs(x, &u_(inputRow(k), 0), &u_(inputRow(k + 1), 0));
     begun_ = k;
     has_begun_ = true;
   }

@@ -78,11 +78,13 @@ class HigherModes : public timehist::AttachmentInput {
   // The state (2 × modes, column-major) at sample k ≥ n0 − 1 of the window: stepped once
   // a window and kept (xs_), or, past the kept samples, in cur_x_.
   const double* stateAt(long k);
+  long inputRow(long k) const;  // u_'s row of sample k (past the extrapolated one: it)
   void modalForce(long k, Eigen::VectorXd& f) const;  // at sample k, from the window's inputs
-  // One recurrence step from the state x at sample k with the forces f0, f1 at k, k + 1.
-  void step(const double* x, double* out) const;
-  // w, ẇ at the attachments of the state x (2 × modes).
-  void project(const Eigen::MatrixXd& x, Eigen::VectorXd& w, Eigen::VectorXd& wd) const;
+  // One recurrence step from the state x at sample k into out, with f0_ the forces at k:
+  // f0_ is then those at k + 1.
+  void step(long k, const double* x, double* out);
+  // w, ẇ at the attachments of the state x (2 × modes, column-major).
+  void project(const double* x, double* w, double* wd) const;
   void sweep();  // Hermite: samples_ and last_x_ from the window's start
 
   // The modes split by quasi_static_above: the dynamic ones' data, and the others'
