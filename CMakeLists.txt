@@ -107,6 +107,9 @@ taxidyn_stage(runway taxidyn_common)
 set_source_files_properties(engine/runway/iso8608.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 taxidyn_stage(gear taxidyn_common)
 taxidyn_stage(loads taxidyn_structure)
+# The load maps' kernel is built for AVX2 and the baseline: without FMA contraction
+# they give the same bits.
+set_source_files_properties(engine/loads/load_recovery.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 taxidyn_stage(statics taxidyn_structure taxidyn_gear)
 taxidyn_stage(timehist taxidyn_statics taxidyn_structure taxidyn_gear taxidyn_runway)
 taxidyn_stage(stream taxidyn_common taxidyn_zlib taxidyn_fftw3)  # zlib: gzip output; FFTW: the Welch PSD

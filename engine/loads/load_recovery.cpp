@@ -1,6 +1,7 @@
 #include "taxidyn/loads/load_recovery.hpp"
 
 #include <algorithm>
+#include <cstring>
 
 namespace taxidyn::loads {
 
@@ -76,26 +77,102 @@ LoadRecovery LoadRecovery::restricted(const std::vector<int>& keep,
   return r;
 }
 
+namespace {
+
+constexpr int kRowsAtOnce = 4;  // samples summed together: the map read once for them
+
+// Channel block `a` ((nx + ng + 1) × kBlock: the inputs' columns, then the constant) on
+// S samples: y[s][k] = c_k + Σ_j a_jk·x_s[j] + Σ_g a_gk·f_s[g], each channel summed in
+// input order, a product then a sum per term (the file is built without FMA
+// contraction): the same bits for a sample whether it comes alone or with others, on
+// AVX2 or the baseline. Taking S samples at a time reads the block once for them: on
+// many modes it is too large for the first-level cache.
+typedef double V4 __attribute__((vector_size(32)));
+// Unaligned: the map and the rows are plain doubles. Always inlined (a V4 passed by
+// value would cross a call boundary).
+[[gnu::always_inline]] inline void load4(V4& v, const double* p) { std::memcpy(&v, p, sizeof v); }
+
+template <int S>
+[[gnu::always_inline]] inline void mapRows(const double* __restrict a, int nx, int ng, const double* const* x,
+                                           const double* const* f, double* const* y, int n) {
+  // Channels 0–3 of the block in lo, 4–7 in hi, per sample.
+  const double* c = a + static_cast<size_t>(nx + ng) * 8;
+  V4 lo[S], hi[S];
+  for (int s = 0; s < S; ++s) load4(lo[s], c), load4(hi[s], c + 4);
+  for (int j = 0; j < nx; ++j, a += 8) {
+    V4 al, ah;
+    load4(al, a);
+    load4(ah, a + 4);
+    for (int s = 0; s < S; ++s) {
+      const double v = x[s][j];
+      lo[s] += al * v;
+      hi[s] += ah * v;
+    }
+  }
+  for (int g = 0; g < ng; ++g, a += 8) {
+    V4 al, ah;
+    load4(al, a);
+    load4(ah, a + 4);
+    for (int s = 0; s < S; ++s) {
+      const double v = f[s][g];
+      lo[s] += al * v;
+      hi[s] += ah * v;
+    }
+  }
+  for (int s = 0; s < S; ++s) {
+    double out[8];
+    std::memcpy(out, &lo[s], sizeof lo[s]);
+    std::memcpy(out + 4, &hi[s], sizeof hi[s]);
+    std::copy(out, out + n, y[s]);
+  }
+}
+
+#if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void mapRows4(const double* a, int nx, int ng, const double* const* x, const double* const* f, double* const* y,
+              int n) {
+  mapRows<kRowsAtOnce>(a, nx, ng, x, f, y, n);
+}
+
+#if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void mapRows1(const double* a, int nx, int ng, const double* const* x, const double* const* f, double* const* y,
+              int n) {
+  mapRows<1>(a, nx, ng, x, f, y, n);
+}
+
+}  // namespace
+
 void LoadRecovery::apply(const stream::Chunk& modal, const stream::Chunk& forces,
                          stream::Chunk& out, int col0, int every) const {
+  static_assert(kBlock == 8, "mapRows4/mapRows1 are built for blocks of 8 channels");
   const int nc = channels();
   if (nc == 0) return;  // a run of gear channels only: no column col0 to address
   const int ng = static_cast<int>(af_.cols());
   // One matrix-vector product per sample: y = c + [A_q A_v A_a]·[q; q̇; q̈] + A_f·F,
-  // a block of channels at a time in registers, each summed in input order.
+  // a block of channels at a time in registers, kRowsAtOnce samples together.
   const int nx = 3 * p_, ni = nx + ng;
-  for (int i = modal.firstRowOf(every); i < modal.rows; i += every) {
-    const double* x = &modal.data(i, 0);
-    const double* f = &forces.data(i, 0);
-    double* y = &out.data(i, col0);
+  const double* x[kRowsAtOnce];
+  const double* f[kRowsAtOnce];
+  double* y[kRowsAtOnce];
+  int i = modal.firstRowOf(every);
+  for (; i < modal.rows; i += kRowsAtOnce * every) {
+    const int rows = std::min(kRowsAtOnce, (modal.rows - i + every - 1) / every);
     for (int b = 0; b < blocks_; ++b) {
+      for (int s = 0; s < rows; ++s) {
+        x[s] = &modal.data(i + s * every, 0);
+        f[s] = &forces.data(i + s * every, 0);
+        y[s] = &out.data(i + s * every, col0 + b * kBlock);
+      }
       const double* a = &amap_[static_cast<size_t>(b) * (ni + 1) * kBlock];
-      using Block = Eigen::Matrix<double, kBlock, 1>;
-      Block acc = Eigen::Map<const Block>(a + ni * kBlock);  // the constant
-      for (int j = 0; j < nx; ++j, a += kBlock) acc += Eigen::Map<const Block>(a) * x[j];
-      for (int g = 0; g < ng; ++g, a += kBlock) acc += Eigen::Map<const Block>(a) * f[g];
       const int n = std::min(kBlock, nc - b * kBlock);
-      for (int k = 0; k < n; ++k) y[b * kBlock + k] = acc(k);
+      if (rows == kRowsAtOnce) {
+        mapRows4(a, nx, ng, x, f, y, n);
+      } else {
+        for (int s = 0; s < rows; ++s) mapRows1(a, nx, ng, x + s, f + s, y + s, n);
+      }
     }
   }
 }
