@@ -269,7 +269,8 @@ TEST(Iterative, TheHybridsDecouplingEstimateIsItsMeasuredErrorWithinAFactorThree
 
 TEST(Iterative, PassesAfterTheSecondTakeItsStepsAndConvergeInNoMorePasses) {
   // Passes 3… replay pass 2's steps (timehist::TimeHistory::replaySteps), so that they
-  // differ by their input only. The reference (10 s, window 128) with each pass taking
+  // differ by their input only. The reference (10 s, iteration window 128, as it was
+  // measured with before the default became 32) with each pass taking
   // its own adaptive steps took 1098 passes in 313 windows (3.508, 6 at most) at the
   // default iteration_tolerance 1e-6, and 1707 (5.454, 8 at most) at 1e-9: no more now.
   // The replayed passes reject no trial step: the rejections do not grow with the
@@ -280,7 +281,8 @@ TEST(Iterative, PassesAfterTheSecondTakeItsStepsAndConvergeInNoMorePasses) {
   };
   long rejected[2], k = 0;
   for (const Before b : {Before{"1e-6", 1098, 6}, Before{"1e-9", 1707, 8}}) {
-    const Result r = runSets(with(kIterative, {std::string("analysis.iteration_tolerance=") + b.tol}));
+    const Result r = runSets(
+        with(kIterative, {std::string("analysis.iteration_tolerance=") + b.tol, "analysis.iteration_window=128"}));
     std::printf("iteration tolerance %s: %ld passes in %ld windows (%.3f, most %ld; before %ld, most %ld); "
                 "%ld accepted, %ld rejected steps\n",
                 b.tol, r.stats.iterations, r.stats.windows, static_cast<double>(r.stats.iterations) / r.stats.windows,
