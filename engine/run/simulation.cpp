@@ -207,13 +207,13 @@ Model buildModel(const config::RunConfig& cfg, ModeCache* cache, bool all_modes)
                           "got " + std::to_string(v) + "; expected at most the model's " +
                               std::to_string(m.modes.modes()) + " modes");
     }
-    // Each gear on its own track; the statics on the heights under the wheels at t = 0.
+    // Each gear on its own track (sharing what can be shared); the statics on the
+    // heights under the wheels at t = 0.
     const std::vector<double> x0 = timehist::gearStartPositions(cfg.gears, cfg.motion);
-    std::vector<double> heights;
-    for (size_t g = 0; g < cfg.gears.size(); ++g) {
-      m.tracks.emplace_back(cfg.runway, cfg.gears[g].y);
-      heights.push_back(m.tracks.back().height(x0[g]));
-    }
+    std::vector<double> ys, heights;
+    for (const auto& gp : cfg.gears) ys.push_back(gp.y);
+    m.tracks = runway::Profile::tracks(cfg.runway, ys);
+    for (size_t g = 0; g < cfg.gears.size(); ++g) heights.push_back(m.tracks[g].height(x0[g]));
     // The iterative hybrid couples every load mode with the gears: its statics are theirs.
     const int static_modes = cfg.analysis.method == config::Method::Iterative
                                  ? std::max(cfg.analysis.th_modes, cfg.analysis.fd_modes)

@@ -33,7 +33,7 @@ namespace taxidyn::runway {
 class Iso8608 final : public Feature {
  public:
   static constexpr int kBlock = 1024;  // grid intervals per block
-  static constexpr int kSlots = 4;     // blocks kept: a gear's queries, a step back, the next
+  static constexpr int kSlots = 8;     // blocks kept: each gear's queries, a step back, the next
   static constexpr int kLanes = 8;     // phasors advanced together (independent, vectorizable)
   static constexpr int kGridPerWave = 16;  // grid points per shortest wavelength 1/n_max
 

@@ -35,8 +35,10 @@ struct FeatureFactory {
 
 }  // namespace
 
-void Profile::add(const NamedFeature& f) {
-  features_.push_back(std::visit(FeatureFactory{f.name}, f.params));
+void Profile::add(const NamedFeature& f) { add(f, std::visit(FeatureFactory{f.name}, f.params)); }
+
+void Profile::add(const NamedFeature& f, std::shared_ptr<const Feature> built) {
+  features_.push_back(std::move(built));
   // The feature's constructor has validated the table: it has points.
   if (const auto* t = std::get_if<TabulatedParams>(&f.params)) {
     table_features_.push_back(features_.size() - 1);
@@ -54,6 +56,24 @@ Profile::Profile(const std::vector<NamedFeature>& features, double y) {
   for (const NamedFeature& f : features) {
     if (f.seenAt(y)) add(f);
   }
+}
+
+std::vector<Profile> Profile::tracks(const std::vector<NamedFeature>& features, const std::vector<double>& ys) {
+  std::vector<Profile> out(ys.size());
+  for (const NamedFeature& f : features) {
+    std::shared_ptr<const Feature> shared;  // built for the first track that sees it
+    for (std::size_t t = 0; t < ys.size(); ++t) {
+      if (!f.seenAt(ys[t])) continue;
+      if (shared) {
+        out[t].add(f, shared);
+        continue;
+      }
+      std::shared_ptr<const Feature> built = std::visit(FeatureFactory{f.name}, f.params);
+      if (built->shareable()) shared = built;
+      out[t].add(f, std::move(built));
+    }
+  }
+  return out;
 }
 
 ProfileSample Profile::evalOnPiece(double x, double x_piece) const {

@@ -100,6 +100,8 @@ class SampledTable final : public Feature {
   SampledTable(std::unique_ptr<SampleSource> source, SampledShape shape, std::size_t capacity = 4096);
   ProfileSample evalOnPiece(double x, double x_piece) const override;
   double nextBreak(double x) const override;
+  // Its window follows one wheel along the file: each track reads its own.
+  bool shareable() const override { return false; }
 
   // The window: samples held, times it started again from the file's beginning.
   long windowCapacity() const { return static_cast<long>(buf_.size()); }

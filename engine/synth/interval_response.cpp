@@ -261,7 +261,7 @@ void IntervalResponse::begin(const Eigen::Ref<const Eigen::MatrixXd>& x, const E
                              const Eigen::Ref<const Eigen::VectorXd>& f1) {
   if (x.rows() != 2 || x.cols() != m_ || f0.size() != m_ || f1.size() != m_)
     invalid("begin: x must be 2 × modes and f0, f1 one force per mode");
-  const int R = r_, N = nser_, ms = static_cast<int>(ser_.size()), mt = static_cast<int>(trig_.size());
+  const int R = r_, ms = static_cast<int>(ser_.size()), mt = static_cast<int>(trig_.size());
   if (x.outerStride() != 2) invalid("begin: x must be a plain 2 × modes matrix");
   beginSeries(x.data());
   // The series modes' forces, mode by mode.

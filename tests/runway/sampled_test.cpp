@@ -2,6 +2,8 @@
 // window, the profilers' columns format, the smooth interpolant, the high-pass filter.
 #include "sampled_table.hpp"
 
+#include "iso8608.hpp"
+
 #include <gtest/gtest.h>
 
 #include "support/config_error.hpp"
@@ -402,6 +404,57 @@ TEST(HighPass, RemovesALinearDriftToTheEndsOnNonUniformSamples) {
   EXPECT_LT(worst, 2e-4);
   EXPECT_NEAR(q.height(wavy.x.front()), 0.0, 1e-12);
   EXPECT_NEAR(q.height(wavy.x.back()), 0.0, 1e-12);
+}
+
+
+// ---- Gear tracks: what can be shared is built once ----------------------------------
+
+TEST_F(Sampled, GearTracksShareTheGeneratedRoadButEachReadsItsOwnStreamedTable) {
+  // Three gears (two at y = 10, one at −10) over an ISO 8608 road, a streamed table and a
+  // bump that only y ≥ 0 sees. Profile::tracks builds the road once for all of them (its
+  // blocks are then computed once, whichever gear asks first) and the streamed table for
+  // each (its window follows one wheel); the heights are the bits of tracks built one
+  // by one, the road's blocks being a pure function of their index.
+  Iso8608Params road;
+  road.seed = 8608;
+  road.length = 400.0;  // metres (metre = 1): 18 blocks of 1024 grid intervals of 1/(16·2.83) m
+  CosineBumpParams bump;
+  bump.start = 120.0;
+  bump.length = 3.0;
+  bump.height = 0.02;
+  std::vector<NamedFeature> features{{"road", road}, {"measured", streamed(write(roughCsv(20000)))}, {"bump", bump}};
+  features[2].y_min = 0.0;
+  const std::vector<double> ys{10.0, -10.0, 10.0};
+  const std::vector<Profile> shared = Profile::tracks(features, ys);
+  ASSERT_EQ(shared.size(), 3u);
+  EXPECT_EQ(shared[0].features().size(), 3u);
+  EXPECT_EQ(shared[1].features().size(), 2u);  // not the bump
+  for (const Profile& t : shared) EXPECT_EQ(t.features()[0].get(), shared[0].features()[0].get());
+  EXPECT_NE(shared[0].features()[1].get(), shared[2].features()[1].get());
+  EXPECT_EQ(shared[0].features()[2].get(), shared[2].features()[2].get());
+  // The gears 17.8 apart (the moonshot's wheelbase in metres), queried in turn as a
+  // time history does.
+  const double wheelbase = 17.78;
+  std::vector<Profile> alone;
+  for (double y : ys) alone.emplace_back(features, y);
+  for (int i = 0; i <= 20000; ++i) {
+    const double x = 0.02 * i;
+    for (std::size_t t = 0; t < ys.size(); ++t) {
+      const double xt = x - wheelbase * static_cast<double>(t % 2);
+      const ProfileSample a = shared[t].evalOnPiece(xt, xt), b = alone[t].evalOnPiece(xt, xt);
+      ASSERT_EQ(a.height, b.height) << "track " << t << " at " << xt;
+      ASSERT_EQ(a.slope, b.slope) << "track " << t << " at " << xt;
+    }
+  }
+  const auto* iso = dynamic_cast<const Iso8608*>(shared[0].features()[0].get());
+  const auto* own = dynamic_cast<const Iso8608*>(alone[0].features()[0].get());
+  ASSERT_NE(iso, nullptr);
+  ASSERT_NE(own, nullptr);
+  // One track alone computes each block it crosses once; the three together no more.
+  std::printf("road blocks: %llu for the three tracks together, %llu for one alone\n",
+              static_cast<unsigned long long>(iso->blocksComputed()), static_cast<unsigned long long>(own->blocksComputed()));
+  EXPECT_EQ(iso->blocksComputed(), own->blocksComputed());
+  EXPECT_GE(own->blocksComputed(), 18u);
 }
 
 }  // namespace

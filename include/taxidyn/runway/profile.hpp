@@ -124,6 +124,11 @@ class Feature {
   virtual ProfileSample evalOnPiece(double x, double x_piece) const = 0;
   // The smallest breakpoint strictly greater than x, +inf if none.
   virtual double nextBreak(double x) const = 0;
+  // Whether one instance may serve every gear's track, their queries interleaved (the
+  // gears' tracks then build it once: an ISO 8608 road's blocks are computed once for
+  // all the gears that run on it). Not a feature whose cache is a window that follows
+  // one wheel along a file.
+  virtual bool shareable() const { return true; }
 };
 
 // The last point of a tabulated feature: beyond it the wheel runs on held data.
@@ -135,14 +140,17 @@ struct TableEnd {
 
 // The runway: the sum of its features (flat, r = 0, where no feature is defined).
 // A generated feature (ISO 8608) keeps a cache behind its const queries: a Profile, and
-// its copies, which share its features, are queried from one thread at a time; each
-// gear track is a Profile of its own.
+// its copies and the other tracks of tracks(), which share its features, are queried
+// from one thread at a time.
 class Profile {
  public:
   Profile() = default;
   explicit Profile(const std::vector<NamedFeature>& features);
   // The profile of the track at lateral position y: the features whose band holds y.
   Profile(const std::vector<NamedFeature>& features, double y);
+  // The tracks at lateral positions ys (one per gear), each as Profile(features, y),
+  // every shareable() feature built once for all the tracks that see it.
+  static std::vector<Profile> tracks(const std::vector<NamedFeature>& features, const std::vector<double>& ys);
 
   ProfileSample eval(double x) const { return evalOnPiece(x, x); }
   ProfileSample evalOnPiece(double x, double x_piece) const;
@@ -153,9 +161,12 @@ class Profile {
   const std::vector<TableEnd>& tableEnds() const { return table_ends_; }
   // Tabulated feature i of tableEnds() alone at x (its held end values outside it).
   ProfileSample tableAt(std::size_t i, double x) const { return features_[table_features_[i]]->evalOnPiece(x, x); }
+  // Its features, in config order (the ones it sees).
+  const std::vector<std::shared_ptr<const Feature>>& features() const { return features_; }
 
  private:
   void add(const NamedFeature& f);
+  void add(const NamedFeature& f, std::shared_ptr<const Feature> built);
 
   std::vector<std::shared_ptr<const Feature>> features_;
   std::vector<TableEnd> table_ends_;
