@@ -29,6 +29,12 @@ namespace {
 constexpr double kCheapUntil = 10.0;
 // ... and see them through the Hermite interpolant before, with this many exact modes or more.
 constexpr int kCheapFrom = 24;
+// The first pass's default tolerance against the one in use (analysis.first_pass_tolerance):
+// on the moonshot's quick sweep 10× saves 5 %, 100× 6 %, 1000× 7 % of the time, the
+// passes the same; 100× leaves its integration error ~1e-4 of its input's.
+constexpr double kFirstPassLooser = 100.0;
+
+double toleranceInUse(const config::AnalysisParams& a);  // below: dopri5's, by method
 
 import::FeImportParams feParams(const config::RunConfig& cfg) {
   import::FeImportParams p;
@@ -207,6 +213,11 @@ Model buildModel(const config::RunConfig& cfg, ModeCache* cache, bool all_modes)
                           "got " + std::to_string(v) + "; expected at most the model's " +
                               std::to_string(m.modes.modes()) + " modes");
     }
+    if (cfg.analysis.method == config::Method::Iterative && cfg.analysis.first_pass_tolerance != 0 &&
+        cfg.analysis.first_pass_tolerance < toleranceInUse(cfg.analysis))
+      throw ConfigError("", "analysis.first_pass_tolerance",
+                        "got " + shortest(cfg.analysis.first_pass_tolerance) + "; expected at least the tolerance in use, " +
+                            shortest(toleranceInUse(cfg.analysis)) + " (analysis.tolerance)");
     // Each gear on its own track (sharing what can be shared); the statics on the
     // heights under the wheels at t = 0.
     const std::vector<double> x0 = timehist::gearStartPositions(cfg.gears, cfg.motion);
@@ -391,6 +402,7 @@ Simulation::Simulation(const Model& model)
   a_ = cfg.analysis;
   a_.tolerance = toleranceInUse(a_);
   if (a_.quasi_static_above == 0) a_.quasi_static_above = 0.5 / a_.dt;  // the default: the Nyquist frequency
+  if (a_.first_pass_tolerance == 0) a_.first_pass_tolerance = kFirstPassLooser * a_.tolerance;
   if (a_.window == 0) a_.window = hybrid_ && backend_ != synth::Backend::Recurrence ? kFftWindow : kShortWindow;
   const int w = a_.window;
   const int pl = load_modes_.modes();
@@ -711,6 +723,12 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
                        (pass == 1 ? c.last_passes > 1
                                   : change > kCheapUntil * a_.iteration_tolerance && change <= 0.5 * before);
     exact = !cheap;
+    // The first pass after a window of more than one takes looser steps (its integration
+    // error, ~first_pass_tolerance, is far below its held input's, ~1e-2 of static) and
+    // cannot end the window. The second pass, whose steps the later ones replay, and
+    // every later one take the tolerance in use.
+    const bool loose = pass == 1 && pass < most && c.last_passes > 1 && a_.first_pass_tolerance > a_.tolerance;
+    th_.setTolerance(loose ? a_.first_pass_tolerance : a_.tolerance);
     hi_->setBetween(cheap ? synth::BetweenSamples::Hermite : synth::BetweenSamples::Exact);
     hi_->setWindow(c.hi, hu_);
     th_.process(st.th, rows, modal, gear, sel);
@@ -721,7 +739,7 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
     for (int i = 0; i < rows; ++i) {
       for (int g = 0; g < ng; ++g) change = std::max(change, std::abs(hu_.data(i, g) - hu_last_.data(i, g)) / scale_[g]);
     }
-    if ((exact && change <= a_.iteration_tolerance) || hi_->modes() == 0) break;
+    if ((exact && !loose && change <= a_.iteration_tolerance) || hi_->modes() == 0) break;
     if (pass < most && mix_) {
       // The next pass's input: Anderson's mix of the passes so far (the residual weighed
       // as the change is, per gear against its scale), in place of this pass's forces.

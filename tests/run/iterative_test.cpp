@@ -247,6 +247,39 @@ TEST(Iterative, CheapEarlyPassesReachTheExactPassesFixedPoint) {
   for (size_t i = 0; i < n; ++i) ASSERT_EQ(a.rows[a.rows.size() - n + i], b.rows[i]) << i;
 }
 
+TEST(Iterative, ALooserFirstPassReachesTheSameFixedPointInFewerEvaluations) {
+  // Each window's first pass (after one of more than one pass) only leads the input
+  // towards the fixed point: at 100 × the tolerance (analysis.first_pass_tolerance's
+  // default) its steps are longer, and the answer is the full-tolerance first pass's to
+  // the iteration's tolerance (the integrator's error held far below it here).
+  const double tol = 1e-7;
+  const std::vector<std::string> tight{"analysis.method=iterative", "analysis.tolerance=1e-11",
+                                       "analysis.iteration_tolerance=1e-7"};
+  const Result full = runSets(with(tight, {"analysis.first_pass_tolerance=1e-11"}));
+  const Result loose = runSets(tight);
+  for (const char* g : {"nose", "main"}) {
+    const double rel = strutForceDiff(full, loose, g);
+    std::printf("first pass at 100 x the tolerance against at it: %s strut force %.3e of static\n", g, rel);
+    EXPECT_LT(rel, 3.0 * tol) << g;
+    EXPECT_GT(rel, 0.0) << g << ": the looser first passes ran";
+  }
+  std::printf("right-hand sides: %ld at the tolerance, %ld looser first; passes %.3f and %.3f a window\n",
+              full.stats.rhs_evaluations, loose.stats.rhs_evaluations,
+              static_cast<double>(full.stats.iterations) / full.stats.windows,
+              static_cast<double>(loose.stats.iterations) / loose.stats.windows);
+  EXPECT_LT(loose.stats.rhs_evaluations, full.stats.rhs_evaluations);
+  EXPECT_EQ(loose.stats.unconverged, 0);
+  // At least the tolerance in use, below 1e-2, and only with the iterative method.
+  for (const char* bad : {"analysis.first_pass_tolerance=1e-12", "analysis.first_pass_tolerance=0.02"}) {
+    const auto e = taxidyn::testing::configErrorOf([&] { run::buildModel(taxidyn::testing::referenceConfig(with(tight, {bad}))); });
+    EXPECT_EQ(e.key(), "analysis.first_pass_tolerance") << bad;
+  }
+  const auto h = taxidyn::testing::configErrorOf(
+      [] { taxidyn::testing::referenceConfig({"analysis.first_pass_tolerance=1e-6"}); });
+  EXPECT_EQ(h.key(), "analysis.first_pass_tolerance");
+  EXPECT_NE(h.detail().find("only with method = \"iterative\""), std::string::npos) << h.detail();
+}
+
 TEST(Iterative, TheHybridsDecouplingEstimateIsItsMeasuredErrorWithinAFactorThree) {
   // The first correction of the strut forces, run beside the plain hybrid, against the
   // plain hybrid's difference from direct-14 (on the output rows).

@@ -64,6 +64,10 @@ struct AnalysisParams {
   // Passes whose inputs and strut forces Anderson's acceleration mixes into the next
   // pass's input (0: each pass takes the last one's strut forces) [-].
   int anderson_depth = 5;
+  // Dopri5's tolerance in each iteration window's first pass, which only leads the input
+  // towards the fixed point (its held input is off by ~1e-2 of the static strut force)
+  // and never ends a window; 0: 100 × the tolerance in use (run::Simulation) [-].
+  double first_pass_tolerance = 0;
   // The early passes see the exact higher modes through the cubic Hermite interpolant of
   // their sample states (with many of them: run::Simulation) [-].
   bool cheap_passes = true;

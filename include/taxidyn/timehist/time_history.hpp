@@ -140,6 +140,9 @@ class TimeHistory {
   // start, for the rest of that process() call (logged at debug level; counted by
   // replayFallbacks()). *rec must not be the record being written.
   void replaySteps(const StepRecord* rec) { replay_ = rec; }
+  // Adaptive scheme: the error control's tolerance from the next step on (> 0) [-].
+  void setTolerance(double tolerance) { ip_.tolerance = tolerance; }
+  double tolerance() const { return ip_.tolerance; }
   // process() calls whose replay fell back to the error control [-].
   long replayFallbacks() const { return fallbacks_; }
 
