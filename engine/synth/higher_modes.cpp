@@ -10,6 +10,8 @@
 namespace taxidyn::synth {
 
 namespace {
+void stepKernel(int m, const double* const* c, const double* __restrict f0, const double* __restrict f1,
+                const double* __restrict xs, double* __restrict o);
 // The exact modes up to the sample grid's Nyquist frequency (ω·dt ≤ π, the default
 // quasi-static cutoff) in the series: no exp or sincos per mode at an evaluation.
 constexpr double kSeriesUpTo = 3.1415926535897932 * (1.0 + 1e-12);
@@ -103,6 +105,32 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
     w_.setZero(ng_);
     wd_.setZero(ng_);
   }
+  const int ni = static_cast<int>(participation.cols());
+  if (exact_capable_ && window <= kConvolveUpTo && m_ > 0) {
+    // The response to a unit input i at sample 0: x_0 = B1·p_i (its hold from sample −1),
+    // x_1 = A·x_0 + B0·p_i (its hold to sample 1), x_j = A·x_{j−1}; projected.
+    impulse_.setZero(static_cast<Eigen::Index>(ni) * (window + 3), 2 * ng_);
+    free_.setZero(window + 3, 2 * ng_);
+    free_x_.setZero(2, m_);
+    free_u_.setZero(ni);
+    Eigen::VectorXd zero = Eigen::VectorXd::Zero(m_), unit(m_);
+    const double* c[8];
+    for (int i = 0; i < 8; ++i) c[i] = coef_[i].data();
+    for (int i = 0; i < ni; ++i) {
+      for (int j = 0; j < m_; ++j) unit(j) = participation(j, i);
+      Eigen::MatrixXd x = Eigen::MatrixXd::Zero(2, m_), y(2, m_);
+      for (int j = 0; j < window + 3; ++j) {
+        // From sample j − 1 to j: the unit force at j (j = 0) or at j − 1 (j = 1).
+        stepKernel(m_, c, (j == 1 ? unit : zero).data(), (j == 0 ? unit : zero).data(), x.data(), y.data());
+        x.swap(y);
+        project(x.data(), w_.data(), wd_.data());
+        for (int g = 0; g < ng_; ++g) {
+          impulse_(i * (window + 3) + j, g) = w_(g);
+          impulse_(i * (window + 3) + j, ng_ + g) = wd_(g);
+        }
+      }
+    }
+  }
 }
 
 void HigherModes::setBetween(BetweenSamples between) {
@@ -135,11 +163,57 @@ void HigherModes::setWindow(const HigherModesState& st, const stream::Chunk& u) 
   cur_x_ = st.x;
   cur_k_ = n0_ - 1;
   has_begun_ = false;
-  if (between_ == BetweenSamples::Hermite) {
-    sweep();
-  } else {
+  if (exact_capable_) {
     std::copy(st.x.data(), st.x.data() + 2 * m_, xs_.data());
     cached_ = 1;
+  }
+  if (between_ == BetweenSamples::Hermite) {
+    if (impulse_.rows() > 0) {
+      convolve();
+    } else {
+      sweep();
+    }
+  }
+}
+
+void HigherModes::convolve() {
+  const int ni = static_cast<int>(u_.cols()), nc = 2 * ng_, last = rows_in_ + 2;
+  // The free response: once a window (its passes start from the same state and input).
+  if (free_n0_ != n0_ || free_x_ != cur_x_ || free_u_ != u_.row(0).transpose()) {
+    free_n0_ = n0_;
+    free_x_ = cur_x_;
+    free_u_ = u_.row(0).transpose();
+    modalForce(n0_ - 1, f0_);
+    f1_.setZero();
+    const double* c[8];
+    for (int i = 0; i < 8; ++i) c[i] = coef_[i].data();
+    for (int r = 0;; ++r) {
+      project(cur_x_.data(), w_.data(), wd_.data());
+      for (int g = 0; g < ng_; ++g) {
+        free_(r, g) = w_(g);
+        free_(r, ng_ + g) = wd_(g);
+      }
+      if (r == last) break;
+      stepKernel(m_, c, f0_.data(), f1_.data(), cur_x_.data(), step_x_.data());
+      cur_x_.swap(step_x_);
+      f0_.setZero();
+    }
+    cur_x_ = free_x_;
+  }
+  // The free response plus each input's response from its sample on (rows r ≥ s of
+  // samples_ and rows 0 … last − s of its impulse response: contiguous, one long sum).
+  const int lags = static_cast<int>(impulse_.rows()) / ni;
+  for (int r = 0; r <= last; ++r)
+    for (int k = 0; k < nc; ++k) samples_(r, k) = free_(r, k);
+  for (int s = 1; s <= last; ++s) {
+    const double* u = &u_(std::min(s, rows_in_ + 1), 0);
+    double* out = &samples_(s, 0);
+    const int len = (last - s + 1) * nc;
+    for (int i = 0; i < ni; ++i) {
+      const double ui = u[i];
+      const double* h = &impulse_(static_cast<Eigen::Index>(i) * lags, 0);
+      for (int l = 0; l < len; ++l) out[l] += h[l] * ui;
+    }
   }
 }
 
@@ -163,7 +237,7 @@ void HigherModes::sweep() {
 
 void HigherModes::commit(HigherModesState& st) {
   st.step = n0_ + rows_in_;
-  if (between_ == BetweenSamples::Hermite) {
+  if (between_ == BetweenSamples::Hermite && impulse_.rows() == 0) {
     st.x = last_x_;
   } else {
     const double* x = stateAt(n0_ + rows_in_ - 1);

@@ -215,6 +215,52 @@ TEST(HigherModes, TheHermiteInterpolantIsTheExactResponseOnTheSamplesAndNearItBe
   }
 }
 
+TEST(HigherModes, BuiltExactItsHermiteSamplesAreTheInputsConvolutionsAsTheRecurrencesAre) {
+  // One built Exact for short windows (≤ 64 samples), switched to Hermite, takes the
+  // samples of its cubic as the window's free response (kept while the window starts
+  // from the same state) plus the inputs' convolution with the unit input's response;
+  // one built Hermite steps the recurrence. The same samples to round-off: on a window
+  // from rest, then on two passes of a window from a moving state with different inputs
+  // (the free response kept), then on one from another state (made anew).
+  const Modes3 s;
+  synth::HigherModes conv(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 48);
+  synth::HigherModes rec(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 48, synth::BetweenSamples::Hermite);
+  synth::HigherModes exact(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 48);
+  conv.setBetween(synth::BetweenSamples::Hermite);
+  double worst = 0.0;
+  auto compare = [&](const synth::HigherModesState& st, const stream::Chunk& u) {
+    conv.setWindow(st, u);
+    rec.setWindow(st, u);
+    double scale = 0.0, diff = 0.0;
+    for (int i = 0; i < (u.rows + 1) * 4; ++i) {
+      const double t = static_cast<double>(u.first_step) * kDt + i * kDt / 4;
+      double a[2], ad[2], b[2], bd[2];
+      conv.at(t, a, ad);
+      rec.at(t, b, bd);
+      for (int g = 0; g < 2; ++g) {
+        scale = std::max({scale, std::abs(b[g]), std::abs(bd[g]) * kDt});
+        diff = std::max({diff, std::abs(a[g] - b[g]), std::abs(ad[g] - bd[g]) * kDt});
+      }
+    }
+    ASSERT_GT(scale, 0.0);
+    worst = std::max(worst, diff / scale);
+  };
+  compare(conv.initialState(), inputs(0, 48));
+  // A moving state: the exact one after a window.
+  synth::HigherModesState st = exact.initialState();
+  exact.setWindow(st, inputs(0, 48));
+  exact.commit(st);
+  stream::Chunk u = inputs(48, 40);
+  compare(st, u);
+  for (int i = 0; i < u.rows; ++i) u.data(i, 0) *= 1.3, u.data(i, 1) -= 200.0;  // the next pass's inputs
+  compare(st, u);
+  exact.setWindow(st, u);
+  exact.commit(st);
+  compare(st, inputs(88, 48));
+  std::printf("convolved against stepped Hermite samples: %.2e of the largest\n", worst);
+  EXPECT_LT(worst, 1e-12);
+}
+
 namespace {
 
 // Modes3 and three stiff modes (ω·dt = 40, 160, 640 times `stiff`), masses 1 … 3: the

@@ -53,7 +53,10 @@ class HigherModes : public timehist::AttachmentInput {
 
   // From the next setWindow() on (one built Exact may switch to Hermite and back; one
   // built Hermite only stays so: std::logic_error). The states on the samples are the
-  // same bits either way.
+  // same bits either way; one built Exact for windows of at most kConvolveUpTo samples
+  // takes its Hermite samples (w, ẇ at the attachments) from the inputs' convolution
+  // instead of the recurrence's steps (the same to round-off; several passes over a
+  // window cost the recurrence once).
   void setBetween(BetweenSamples between);
   BetweenSamples between() const { return between_; }
 
@@ -86,6 +89,10 @@ class HigherModes : public timehist::AttachmentInput {
   // w, ẇ at the attachments of the state x (2 × modes, column-major).
   void project(const double* x, double* w, double* wd) const;
   void sweep();  // Hermite: samples_ and last_x_ from the window's start
+  // Hermite, short windows (built Exact: see impulse_): samples_ as the window's free
+  // response (kept while its start state is the same) plus the inputs' convolution with
+  // the attachments' response to a unit input.
+  void convolve();
 
   // The modes split by quasi_static_above: the dynamic ones' data, and the others'
   // static flexibility at the attachments (gears × inputs).
@@ -130,6 +137,17 @@ class HigherModes : public timehist::AttachmentInput {
   // sample (what commit() carries on).
   stream::RowMatrix samples_;
   Eigen::MatrixXd last_x_;
+  // Built Exact with a window of at most kConvolveUpTo samples: row i·(window + 3) + j
+  // of impulse_ holds w, ẇ at the attachments (columns as samples_'s) j samples after a
+  // unit input i at one sample, alone (its hold from the sample before and to the one
+  // after; zero state before). free_: the
+  // window's response to its start state and its start input alone, as samples_, for the
+  // start state in free_x_, free_u_ at free_n0_ (−1: none yet).
+  static constexpr int kConvolveUpTo = 64;
+  stream::RowMatrix impulse_, free_;
+  Eigen::MatrixXd free_x_;
+  Eigen::VectorXd free_u_;
+  long free_n0_ = -1;
   Eigen::VectorXd w_, wd_;  // per gear, scratch
 };
 
