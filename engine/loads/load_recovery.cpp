@@ -127,27 +127,24 @@ template <int S>
   }
 }
 
+// `rows` ≤ kRowsAtOnce samples: all together when there are that many, else one by one.
 #if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
 __attribute__((target_clones("avx2", "default")))
 #endif
-void mapRows4(const double* a, int nx, int ng, const double* const* x, const double* const* f, double* const* y,
-              int n) {
-  mapRows<kRowsAtOnce>(a, nx, ng, x, f, y, n);
-}
-
-#if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
-__attribute__((target_clones("avx2", "default")))
-#endif
-void mapRows1(const double* a, int nx, int ng, const double* const* x, const double* const* f, double* const* y,
-              int n) {
-  mapRows<1>(a, nx, ng, x, f, y, n);
+void mapSamples(int rows, const double* a, int nx, int ng, const double* const* x, const double* const* f,
+                double* const* y, int n) {
+  if (rows == kRowsAtOnce) {
+    mapRows<kRowsAtOnce>(a, nx, ng, x, f, y, n);
+    return;
+  }
+  for (int s = 0; s < rows; ++s) mapRows<1>(a, nx, ng, x + s, f + s, y + s, n);
 }
 
 }  // namespace
 
 void LoadRecovery::apply(const stream::Chunk& modal, const stream::Chunk& forces,
                          stream::Chunk& out, int col0, int every) const {
-  static_assert(kBlock == 8, "mapRows4/mapRows1 are built for blocks of 8 channels");
+  static_assert(kBlock == 8, "mapRows is built for blocks of 8 channels");
   const int nc = channels();
   if (nc == 0) return;  // a run of gear channels only: no column col0 to address
   const int ng = static_cast<int>(af_.cols());
@@ -168,11 +165,7 @@ void LoadRecovery::apply(const stream::Chunk& modal, const stream::Chunk& forces
       }
       const double* a = &amap_[static_cast<size_t>(b) * (ni + 1) * kBlock];
       const int n = std::min(kBlock, nc - b * kBlock);
-      if (rows == kRowsAtOnce) {
-        mapRows4(a, nx, ng, x, f, y, n);
-      } else {
-        for (int s = 0; s < rows; ++s) mapRows1(a, nx, ng, x + s, f + s, y + s, n);
-      }
+      mapSamples(rows, a, nx, ng, x, f, y, n);
     }
   }
 }
