@@ -99,26 +99,21 @@ template <int S>
   const double* c = a + static_cast<size_t>(nx + ng) * 8;
   V4 lo[S], hi[S];
   for (int s = 0; s < S; ++s) load4(lo[s], c), load4(hi[s], c + 4);
-  for (int j = 0; j < nx; ++j, a += 8) {
-    V4 al, ah;
-    load4(al, a);
-    load4(ah, a + 4);
-    for (int s = 0; s < S; ++s) {
-      const double v = x[s][j];
-      lo[s] += al * v;
-      hi[s] += ah * v;
+  // The modal inputs' columns, then the forces': each times its value, per sample.
+  auto add = [&](int count, const double* const* v) {
+    for (int j = 0; j < count; ++j, a += 8) {
+      V4 al, ah;
+      load4(al, a);
+      load4(ah, a + 4);
+      for (int s = 0; s < S; ++s) {
+        const double vj = v[s][j];
+        lo[s] += al * vj;
+        hi[s] += ah * vj;
+      }
     }
-  }
-  for (int g = 0; g < ng; ++g, a += 8) {
-    V4 al, ah;
-    load4(al, a);
-    load4(ah, a + 4);
-    for (int s = 0; s < S; ++s) {
-      const double v = f[s][g];
-      lo[s] += al * v;
-      hi[s] += ah * v;
-    }
-  }
+  };
+  add(nx, x);
+  add(ng, f);
   for (int s = 0; s < S; ++s) {
     double out[8];
     std::memcpy(out, &lo[s], sizeof lo[s]);
