@@ -472,6 +472,9 @@ Simulation::Simulation(const Model& model)
       spdlog::info("coupling: {} higher modes exact, {} above {} [1/time] by their static flexibility "
                    "(analysis.quasi_static_above)",
                    hi_->dynamicModes(), hi_->quasiStaticModes(), shortest(a_.quasi_static_above));
+    if (iterative_ && hi_->polynomialOrder() > 0)
+      spdlog::info("coupling: the exact modes between samples by their Hermite polynomial of degree {}",
+                   2 * hi_->polynomialOrder() + 1);
     hu_ = stream::Chunk(w, ni, cfg.analysis.dt);
     hu_last_ = hu_;
     // A window's steps: rarely more than one per sample (the steps grow past dt but for

@@ -1,6 +1,7 @@
 #include "taxidyn/synth/higher_modes.hpp"
 
 #include <algorithm>
+#include <cstddef>
 #include <cmath>
 #include <stdexcept>
 #include <utility>
@@ -15,6 +16,41 @@ void stepKernel(int m, const double* const* c, const double* __restrict f0, cons
 // The exact modes up to the sample grid's Nyquist frequency (ω·dt ≤ π, the default
 // quasi-static cutoff) in the series: no exp or sincos per mode at an evaluation.
 constexpr double kSeriesUpTo = 3.1415926535897932 * (1.0 + 1e-12);
+// The exact response's polynomial (see BetweenSamples): up to ω·dt = π, with at most
+// this many derivatives a side.
+constexpr double kPolynomialUpTo = kSeriesUpTo;
+constexpr int kMostPolynomialOrder = 12;
+
+// The least P ≥ 2 for which the interpolant's error bound, (θ_j/2)^(2P+2)/(2P+2)! of mode
+// j's free amplitude (θ_j = ω_j·dt), summed over the modes weighted by their static
+// displacements at the attachments per unit input, is within kPolynomialError of those
+// displacements' sum; 0 if a mode is above kPolynomialUpTo or no P up to
+// kMostPolynomialOrder will do. A rigid mode's response under a linear force is a
+// cubic: exact at any P ≥ 2.
+int polynomialOrderFor(const Eigen::VectorXd& omega, const Eigen::VectorXd& mass, const Eigen::MatrixXd& part,
+                       const Eigen::MatrixXd& rows, double dt) {
+  const Eigen::Index m = omega.size();
+  if (m == 0) return 0;
+  std::vector<double> weight(static_cast<size_t>(m), 0.0);
+  double total = 0.0;
+  for (Eigen::Index j = 0; j < m; ++j) {
+    if (!(omega(j) * dt <= kPolynomialUpTo)) return 0;
+    if (omega(j) == 0) continue;
+    weight[j] = rows.col(j).cwiseAbs().sum() * part.row(j).cwiseAbs().sum() / (mass(j) * omega(j) * omega(j));
+    total += weight[j];
+  }
+  if (!(total > 0)) return 2;
+  for (int p = 2; p <= kMostPolynomialOrder; ++p) {
+    double err = 0.0;
+    for (Eigen::Index j = 0; j < m; ++j) {
+      double bound = weight[j];
+      for (int i = 1; i <= 2 * p + 2; ++i) bound *= 0.5 * omega(j) * dt / i;
+      err += bound;
+    }
+    if (err <= HigherModes::kPolynomialError * total) return p;
+  }
+  return 0;
+}
 }  // namespace
 
 HigherModes::Split HigherModes::split(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta,
@@ -89,6 +125,52 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
   u_.setZero(window + 2, participation.cols());
   cur_x_.setZero(2, m_);
   exact_capable_ = between == BetweenSamples::Exact;
+  const int ni = static_cast<int>(participation.cols());
+  if (exact_capable_ && m_ > 0) {
+    exact_order_ = polynomialOrderFor(omega, gen_mass, participation, rows, dt);
+    order_ = exact_order_;
+  }
+  if (exact_order_ > 0) {
+    // ŵ_n = dt^n/n!·w^(n): per mode, q's scaled derivatives d̂_n = α_n·q + β_n·q̇ +
+    // γ_n·f/M + δ_n·ḟ/M by the modal equation (f linear inside the interval):
+    // d̂_n = −(2ζω·dt/n)·d̂_{n−1} − ((ω·dt)²/(n(n − 1)))·d̂_{n−2}, plus dt²/2·f/M at n = 2
+    // and dt³/6·ḟ/M at n = 3; ḟ = part·Δu/dt.
+    const int P = exact_order_;
+    nproj_ = P + 1;
+    wts_.assign(static_cast<size_t>(P - 1) * ng_ * 2 * m_, 0.0);
+    gin_.setZero((P - 1) * ng_, ni);
+    din_.setZero((P - 1) * ng_, ni);
+    std::vector<double> al(P + 1), be(P + 1), ga(P + 1), de(P + 1);
+    for (int j = 0; j < m_; ++j) {
+      const double h = dt, c1 = 2.0 * zeta(j) * omega(j) * h, c2 = omega(j) * h * omega(j) * h;
+      al[0] = 1, be[0] = 0, ga[0] = 0, de[0] = 0;
+      al[1] = 0, be[1] = h, ga[1] = 0, de[1] = 0;
+      for (int n = 2; n <= P; ++n) {
+        const double a = -c1 / n, b = -c2 / (n * (n - 1.0));
+        al[n] = a * al[n - 1] + b * al[n - 2];
+        be[n] = a * be[n - 1] + b * be[n - 2];
+        ga[n] = a * ga[n - 1] + b * ga[n - 2] + (n == 2 ? 0.5 * h * h : 0.0);
+        de[n] = a * de[n - 1] + b * de[n - 2] + (n == 3 ? h * h * h / 6.0 : 0.0);
+        for (int g = 0; g < ng_; ++g) {
+          const int row = (n - 2) * ng_ + g;
+          double* wt = wts_.data() + static_cast<size_t>(row) * 2 * m_;
+          wt[2 * j] = rows(g, j) * al[n];
+          wt[2 * j + 1] = rows(g, j) * be[n];
+          for (int i = 0; i < ni; ++i) {
+            const double pm = rows(g, j) * participation(j, i) / gen_mass(j);
+            gin_(row, i) += pm * ga[n];
+            din_(row, i) += pm * de[n] / h;
+          }
+        }
+      }
+    }
+    binom_.resize(P + 1);
+    binom_[0] = 1.0;
+    for (int k = 1; k <= P; ++k) binom_[k] = binom_[k - 1] * (P + k) / k;  // C(P + k, k)
+    poly_.assign(static_cast<size_t>(ng_) * 2 * (P + 1), 0.0);
+    ya_.assign(P + 1, 0.0);
+    yb_.assign(P + 1, 0.0);
+  }
   if (between == BetweenSamples::Exact) {
     // Samples n0 − 1 … n0 + window + 1: the window's, the next window's first, and the
     // one after (the interval the time history may end in).
@@ -100,17 +182,16 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
   between_ = between;
   step_x_.setZero(2, m_);
   {  // Hermite's buffers (an Exact one may be switched to it: setBetween())
-    samples_.setZero(window + 3, 2 * ng_);
+    samples_.setZero(window + 3, nproj_ * ng_);
     last_x_.setZero(2, m_);
     w_.setZero(ng_);
     wd_.setZero(ng_);
   }
-  const int ni = static_cast<int>(participation.cols());
   if (exact_capable_ && window <= kConvolveUpTo && m_ > 0) {
     // The response to a unit input i at sample 0: x_0 = B1·p_i (its hold from sample −1),
     // x_1 = A·x_0 + B0·p_i (its hold to sample 1), x_j = A·x_{j−1}; projected.
-    impulse_.setZero(static_cast<Eigen::Index>(ni) * (window + 3), 2 * ng_);
-    free_.setZero(window + 3, 2 * ng_);
+    impulse_.setZero(static_cast<Eigen::Index>(ni) * (window + 3), nproj_ * ng_);
+    free_.setZero(window + 3, nproj_ * ng_);
     free_x_.setZero(2, m_);
     free_u_.setZero(ni);
     Eigen::VectorXd zero = Eigen::VectorXd::Zero(m_), unit(m_);
@@ -123,11 +204,7 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
         // From sample j − 1 to j: the unit force at j (j = 0) or at j − 1 (j = 1).
         stepKernel(m_, c, (j == 1 ? unit : zero).data(), (j == 0 ? unit : zero).data(), x.data(), y.data());
         x.swap(y);
-        project(x.data(), w_.data(), wd_.data());
-        for (int g = 0; g < ng_; ++g) {
-          impulse_(i * (window + 3) + j, g) = w_(g);
-          impulse_(i * (window + 3) + j, ng_ + g) = wd_(g);
-        }
+        projectAll(x.data(), &impulse_(i * (window + 3) + j, 0));
       }
     }
   }
@@ -136,7 +213,9 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
 void HigherModes::setBetween(BetweenSamples between) {
   if (between == BetweenSamples::Exact && !exact_capable_)
     throw std::logic_error("HigherModes::setBetween: built for the Hermite interpolant only");
+  if (between != between_) ready_ = has_poly_ = false;
   between_ = between;
+  order_ = between == BetweenSamples::Hermite ? 1 : exact_order_;
 }
 
 HigherModesState HigherModes::initialState() const {
@@ -162,22 +241,29 @@ void HigherModes::setWindow(const HigherModesState& st, const stream::Chunk& u) 
   }
   cur_x_ = st.x;
   cur_k_ = n0_ - 1;
-  has_begun_ = false;
+  has_begun_ = has_poly_ = ready_ = false;
   if (exact_capable_) {
     std::copy(st.x.data(), st.x.data() + 2 * m_, xs_.data());
     cached_ = 1;
   }
-  if (between_ == BetweenSamples::Hermite) {
-    if (impulse_.rows() > 0) {
-      convolve();
-    } else {
-      sweep();
-    }
+}
+
+void HigherModes::prepare() {
+  // From the window's start state (stateAt() may have moved cur_x_ since).
+  if (exact_capable_) std::copy(xs_.data(), xs_.data() + 2 * m_, cur_x_.data());
+  cur_k_ = n0_ - 1;
+  if (impulse_.rows() > 0) {
+    convolve();
+  } else {
+    sweep();
   }
+  ready_ = true;
 }
 
 void HigherModes::convolve() {
-  const int ni = static_cast<int>(u_.cols()), nc = 2 * ng_, last = rows_in_ + 2;
+  const int ni = static_cast<int>(u_.cols()), nc = nproj_ * ng_, last = rows_in_ + 2;
+  // The cubic needs w and ẇ only (each row's first 2·ng columns).
+  const int used = order_ >= 2 ? nc : 2 * ng_;
   // The free response: once a window (its passes start from the same state and input).
   if (free_n0_ != n0_ || free_x_ != cur_x_ || free_u_ != u_.row(0).transpose()) {
     free_n0_ = n0_;
@@ -188,11 +274,7 @@ void HigherModes::convolve() {
     const double* c[8];
     for (int i = 0; i < 8; ++i) c[i] = coef_[i].data();
     for (int r = 0;; ++r) {
-      project(cur_x_.data(), w_.data(), wd_.data());
-      for (int g = 0; g < ng_; ++g) {
-        free_(r, g) = w_(g);
-        free_(r, ng_ + g) = wd_(g);
-      }
+      projectAll(cur_x_.data(), &free_(r, 0));
       if (r == last) break;
       stepKernel(m_, c, f0_.data(), f1_.data(), cur_x_.data(), step_x_.data());
       cur_x_.swap(step_x_);
@@ -204,15 +286,23 @@ void HigherModes::convolve() {
   // samples_ and rows 0 … last − s of its impulse response: contiguous, one long sum).
   const int lags = static_cast<int>(impulse_.rows()) / ni;
   for (int r = 0; r <= last; ++r)
-    for (int k = 0; k < nc; ++k) samples_(r, k) = free_(r, k);
+    for (int k = 0; k < used; ++k) samples_(r, k) = free_(r, k);
   for (int s = 1; s <= last; ++s) {
     const double* u = &u_(std::min(s, rows_in_ + 1), 0);
-    double* out = &samples_(s, 0);
-    const int len = (last - s + 1) * nc;
     for (int i = 0; i < ni; ++i) {
       const double ui = u[i];
       const double* h = &impulse_(static_cast<Eigen::Index>(i) * lags, 0);
-      for (int l = 0; l < len; ++l) out[l] += h[l] * ui;
+      if (used == nc) {
+        double* out = &samples_(s, 0);
+        const int len = (last - s + 1) * nc;
+        for (int l = 0; l < len; ++l) out[l] += h[l] * ui;
+      } else {
+        for (int r = 0; r <= last - s; ++r) {
+          double* out = &samples_(s + r, 0);
+          const double* hr = h + static_cast<std::ptrdiff_t>(r) * nc;
+          for (int l = 0; l < used; ++l) out[l] += hr[l] * ui;
+        }
+      }
     }
   }
 }
@@ -222,11 +312,7 @@ void HigherModes::sweep() {
   // history ends on sample n0 + rows, the next window's first, and may evaluate there.
   modalForce(cur_k_, f0_);
   for (int r = 0;; ++r) {
-    project(cur_x_.data(), w_.data(), wd_.data());
-    for (int g = 0; g < ng_; ++g) {
-      samples_(r, g) = w_(g);
-      samples_(r, ng_ + g) = wd_(g);
-    }
+    projectAll(cur_x_.data(), &samples_(r, 0));
     if (r == rows_in_) last_x_ = cur_x_;  // sample n0 + rows − 1
     if (r == rows_in_ + 2) break;
     step(cur_k_, cur_x_.data(), step_x_.data());
@@ -237,7 +323,8 @@ void HigherModes::sweep() {
 
 void HigherModes::commit(HigherModesState& st) {
   st.step = n0_ + rows_in_;
-  if (between_ == BetweenSamples::Hermite && impulse_.rows() == 0) {
+  if (order_ >= 1 && impulse_.rows() == 0) {
+    if (!ready_) prepare();  // the sweep's last state
     st.x = last_x_;
   } else {
     const double* x = stateAt(n0_ + rows_in_ - 1);
@@ -342,6 +429,63 @@ void HigherModes::project(const double* x, double* w, double* wd) const {
   for (int g = 0; g < ng_; ++g) projectKernel(m_, rows2_.data() + static_cast<size_t>(g) * 2 * m_, x, w[g], wd[g]);
 }
 
+void HigherModes::projectAll(const double* x, double* row) {
+  project(x, w_.data(), wd_.data());
+  for (int g = 0; g < ng_; ++g) {
+    row[g] = w_(g);
+    row[ng_ + g] = wd_(g);
+  }
+  for (int n = 2; n < nproj_; ++n) {
+    for (int g = 0; g < ng_; ++g) {
+      double a, b;
+      projectKernel(m_, wts_.data() + static_cast<size_t>((n - 2) * ng_ + g) * 2 * m_, x, a, b);
+      row[n * ng_ + g] = a + b;
+    }
+  }
+}
+
+void HigherModes::beginPolynomial(long k) {
+  // ŵ_n at both ends of interval k (the state parts kept in samples_, the inputs' added
+  // here: each end's own and the interval's change), then the two-point Hermite
+  // polynomial p(x), x = τ/dt, with p's Taylor coefficients ŵ_n at x = 0 and at x = 1:
+  // p = (1 − x)^(P+1)·A(x) + x^(P+1)·B(1 − x), A's and B's coefficients a_n =
+  // Σ_k C(P + k, k)·ŵ_{n−k}(0), b_n the same of (−1)^n·ŵ_n(1) (1/(1 − x)^(P+1)'s series
+  // times the ends' Taylor polynomials, to degree P).
+  const int P = order_, ni = static_cast<int>(u_.cols());
+  const long r = k - (n0_ - 1);
+  const double* ua = &u_(inputRow(k), 0);
+  const double* ub = &u_(inputRow(k + 1), 0);
+  for (int g = 0; g < ng_; ++g) {
+    ya_[0] = samples_(r, g);
+    yb_[0] = samples_(r + 1, g);
+    ya_[1] = dt_ * samples_(r, ng_ + g);
+    yb_[1] = -dt_ * samples_(r + 1, ng_ + g);
+    for (int n = 2; n <= P; ++n) {
+      const int row = (n - 2) * ng_ + g;
+      double a = samples_(r, n * ng_ + g), b = samples_(r + 1, n * ng_ + g);
+      for (int i = 0; i < ni; ++i) {
+        const double du = din_(row, i) * (ub[i] - ua[i]);
+        a += gin_(row, i) * ua[i] + du;
+        b += gin_(row, i) * ub[i] + du;
+      }
+      ya_[n] = a;
+      yb_[n] = n % 2 == 0 ? b : -b;
+    }
+    double* c = poly_.data() + static_cast<size_t>(g) * 2 * (P + 1);
+    for (int n = 0; n <= P; ++n) {
+      double sa = 0.0, sb = 0.0;
+      for (int j = 0; j <= n; ++j) {
+        sa += binom_[j] * ya_[n - j];
+        sb += binom_[j] * yb_[n - j];
+      }
+      c[n] = sa;
+      c[P + 1 + n] = sb;
+    }
+  }
+  poly_k_ = k;
+  has_poly_ = true;
+}
+
 void HigherModes::step(long k, const double* x, double* out) {
   modalForce(k + 1, f1_);
   const double* c[8];
@@ -375,9 +519,10 @@ void HigherModes::at(double t, double* w, double* wd) {
   double tau;
   long k = interval(t, tau);
   if (k < n0_ - 1) k = n0_ - 1, tau = t - static_cast<double>(k) * dt_;
-  // Hermite: past the interval after the window's (not asked for by the time history,
-  // which ends on the next window's first sample), that interval's cubic, extended.
-  if (between_ == BetweenSamples::Hermite && k > n0_ + rows_in_)
+  // Hermite and the polynomial: past the interval after the window's (not asked for by
+  // the time history, which ends on the next window's first sample), that interval's
+  // polynomial, extended.
+  if (order_ >= 1 && k > n0_ + rows_in_)
     k = n0_ + rows_in_, tau = t - static_cast<double>(k) * dt_;
   dynamicAt(k, tau, w, wd);
   if (n_qs_ > 0) addQuasiStatic(k, tau, w, wd);
@@ -388,7 +533,30 @@ void HigherModes::dynamicAt(long k, double tau, double* w, double* wd) {
     for (int g = 0; g < ng_; ++g) w[g] = wd[g] = 0.0;
     return;
   }
-  if (between_ == BetweenSamples::Hermite) {
+  if (order_ >= 2) {
+    if (!ready_) prepare();
+    if (!has_poly_ || poly_k_ != k) beginPolynomial(k);
+    const int P = order_;
+    const double x = tau / dt_, y = 1.0 - x;
+    double xp = 1.0, yp = 1.0;  // x^P, y^P
+    for (int n = 0; n < P; ++n) xp *= x, yp *= y;
+    for (int g = 0; g < ng_; ++g) {
+      const double* a = poly_.data() + static_cast<size_t>(g) * 2 * (P + 1);
+      const double* b = a + P + 1;
+      double A = a[P], dA = 0.0, B = b[P], dB = 0.0;
+      for (int n = P - 1; n >= 0; --n) {
+        dA = dA * x + A;
+        A = A * x + a[n];
+        dB = dB * y + B;
+        B = B * y + b[n];
+      }
+      w[g] = y * yp * A + x * xp * B;
+      wd[g] = ((P + 1) * (xp * B - yp * A) + y * yp * dA - x * xp * dB) / dt_;
+    }
+    return;
+  }
+  if (order_ == 1) {
+    if (!ready_) prepare();
     const long r = k - (n0_ - 1);
     for (int g = 0; g < ng_; ++g) {
       const HermiteValue v = hermite(tau, 0.0, dt_, samples_(r, g), samples_(r + 1, g), samples_(r, ng_ + g),

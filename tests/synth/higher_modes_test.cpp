@@ -357,3 +357,98 @@ TEST(HigherModes, EveryModeQuasiStaticIsTheStaticFlexibilityOfTheHeldInputs) {
     }
   }
 }
+
+namespace {
+
+// Modes3 with its fastest mode at ω·dt = 3.1, below the sample grid's Nyquist frequency:
+// the exact response between samples is the Hermite polynomial of the derivatives.
+struct Modes3Nyquist : Modes3 {
+  Modes3Nyquist() { omega(2) = 3.1 / kDt; }
+};
+
+}  // namespace
+
+TEST(HigherModes, BelowNyquistTheExactResponseIsTheHermitePolynomialOfTheModalDerivatives) {
+  // Every dynamic mode at ω·dt ≤ π: between samples, the two-point Hermite polynomial of
+  // the attachments' derivatives at both ends (from the sample states by the modal
+  // equation). Against RK4 at dt/2000 from rest, as the series and trigonometric response
+  // is (1e-11 of the largest); a window above 64 samples (its derivatives projected from
+  // the stepped states) against one of 64 (convolved) to round-off; any order of requests
+  // the same bits.
+  const Modes3Nyquist s;
+  synth::HigherModes hm(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 64);
+  synth::HigherModes swept(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 100);
+  ASSERT_GE(hm.polynomialOrder(), 2);
+  EXPECT_EQ(swept.polynomialOrder(), hm.polynomialOrder());
+  const stream::Chunk u = inputs(0, 40);
+  hm.setWindow(hm.initialState(), u);
+  swept.setWindow(swept.initialState(), u);
+  double worst = 0, scale = 0, worst_v = 0, scale_v = 0, apart = 0;
+  for (double t : {0.0, 3 * kDt, 3.3 * kDt, 10.71 * kDt, 17.02 * kDt, 25.5 * kDt, 31.97 * kDt, 38.9 * kDt, 39 * kDt}) {
+    double w[2], wd[2], r[2], rd[2], x[2], xd[2];
+    hm.at(t, w, wd);
+    swept.at(t, x, xd);
+    reference(s, u, t, r, rd);
+    for (int g = 0; g < 2; ++g) {
+      worst = std::max(worst, std::abs(w[g] - r[g]));
+      scale = std::max(scale, std::abs(r[g]));
+      worst_v = std::max(worst_v, std::abs(wd[g] - rd[g]));
+      scale_v = std::max(scale_v, std::abs(rd[g]));
+      apart = std::max({apart, std::abs(w[g] - x[g]) / std::abs(r[g]), std::abs(wd[g] - xd[g]) / std::abs(rd[g])});
+    }
+  }
+  std::printf("degree %d polynomial against RK4 at dt/2000: displacement %.3e, velocity %.3e of their largest; "
+              "swept against convolved %.1e\n",
+              2 * hm.polynomialOrder() + 1, worst / scale, worst_v / scale_v, apart);
+  EXPECT_GT(scale, 0.0);
+  EXPECT_LT(worst, 1e-11 * scale);
+  EXPECT_LT(worst_v, 1e-11 * scale_v);
+  EXPECT_LT(apart, 1e-12);
+  // Requests in any order: the same bits (each interval's polynomial is made once).
+  synth::HigherModes a = hm, b = hm;
+  a.setWindow(a.initialState(), u);
+  b.setWindow(b.initialState(), u);
+  for (double t : {12.3 * kDt, 10.5 * kDt, 20.0 * kDt, 11.1 * kDt, 25.7 * kDt}) {
+    double w[2], wd[2], x[2], xd[2];
+    a.at(t, w, wd);
+    b.at(29.9 * kDt, x, xd);
+    b.at(t, x, xd);
+    EXPECT_EQ(w[0], x[0]);
+    EXPECT_EQ(w[1], x[1]);
+    EXPECT_EQ(wd[0], xd[0]);
+    EXPECT_EQ(wd[1], xd[1]);
+  }
+}
+
+TEST(HigherModes, ThePolynomialsDegreeIsTheLeastItsErrorBoundAllows) {
+  // One undamped mode swinging freely from q = 1 at sample 0: w = cos ω·t exactly. At
+  // ω·dt = π the bound (π/2)^(2P+2)/(2P+2)! is 6.5e-11 at P = 7 and 5.3e-13 at P = 8:
+  // the order is 8, and the polynomial's error is within its bound; above π no
+  // polynomial (the series and the trigonometric response), as exact.
+  for (double theta : {3.14159, 3.2}) {
+    const Eigen::VectorXd omega{{theta / kDt}}, zeta{{0.0}}, mass{{1.0}};
+    const Eigen::MatrixXd part{{1.0}}, rows{{1.0}};
+    synth::HigherModes hm(omega, zeta, mass, part, rows, kDt, 16);
+    EXPECT_EQ(hm.polynomialOrder(), theta < 3.1416 ? 8 : 0) << theta;
+    synth::HigherModesState st = hm.initialState();
+    st.step = 1;
+    st.x(0, 0) = 1.0;  // q at sample 0; q̇ = 0, no input
+    stream::Chunk u(16, 1, kDt);
+    u.first_step = 1;
+    u.rows = 16;
+    u.data.setZero();
+    hm.setWindow(st, u);
+    double worst = 0, worst_v = 0;
+    for (int i = 0; i <= 15 * 64; ++i) {
+      const double t = i * kDt / 64;
+      double w, wd;
+      hm.at(t, &w, &wd);
+      worst = std::max(worst, std::abs(w - std::cos(omega(0) * t)));
+      worst_v = std::max(worst_v, std::abs(wd + omega(0) * std::sin(omega(0) * t)) / omega(0));
+    }
+    std::printf("ω·dt = %g (order %d): %.2e, rate %.2e of the amplitude\n", theta, hm.polynomialOrder(), worst,
+                worst_v);
+    EXPECT_LT(worst, 5.3e-13 + 2e-15) << theta;
+    EXPECT_LT(worst_v, 1e-11) << theta;
+  }
+}

@@ -23,12 +23,24 @@ struct HigherModesState {
   Eigen::VectorXd u;  // the inputs at sample n0 − 1 (increments) [force]
 };
 
-// Between samples: the exact response (IntervalResponse: an exp and a sincos per fast
-// mode at every evaluation), or the cubic Hermite interpolant of the exact states at the
-// interval's two samples (what an estimate needs: its error is O(dt⁴) of a smooth
-// response; the window's inputs are known when it is set, so the attachments' motion at
-// every sample of it is computed then, one recurrence step a sample, and an evaluation
-// costs a cubic per gear).
+// Between samples: the exact response, or the cubic Hermite interpolant of the exact
+// states at the interval's two samples (what an estimate needs: its error is O(dt⁴) of a
+// smooth response; the window's inputs are known when it is set, so the attachments'
+// motion at every sample of it is computed then, one recurrence step a sample, and an
+// evaluation costs a cubic per gear).
+//
+// The exact response, where every dynamic mode has ω·dt ≤ π (the default quasi-static
+// cutoff is the Nyquist frequency): the two-point Hermite polynomial of degree 2P + 1
+// through the attachments' first P derivatives at both ends of the interval. Inside an
+// interval the held input is linear, so each mode's response there is its free
+// oscillation (the roots of modulus ω) plus a line: its derivatives at a sample follow
+// from the state there by the modal equation's own recurrence, and the interpolant's
+// error is at most (ω·dt/2)^(2P+2)/(2P+2)! of the mode's free amplitude; P is the least
+// for which that is ≤ kPolynomialError for the fastest dynamic mode (P = 8 at ω·dt = π).
+// The derivatives are weighted sums of the sample states, so they are the window's
+// convolutions as w and ẇ are, and an evaluation costs two polynomials per gear.
+// Otherwise (a dynamic mode above ω·dt = π): IntervalResponse, a series per slow mode
+// and an exp and a sincos per fast one at every evaluation.
 enum class BetweenSamples { Exact, Hermite };
 
 class HigherModes : public timehist::AttachmentInput {
@@ -60,6 +72,12 @@ class HigherModes : public timehist::AttachmentInput {
   void setBetween(BetweenSamples between);
   BetweenSamples between() const { return between_; }
 
+  // The relative error bound of the exact response's polynomial (see BetweenSamples).
+  static constexpr double kPolynomialError = 1e-12;
+  // The derivatives its polynomial takes at each end of an interval (built Exact); 0:
+  // the exact response is IntervalResponse's (a dynamic mode above ω·dt = π).
+  int polynomialOrder() const { return exact_order_; }
+
   int modes() const { return m_ + n_qs_; }  // every mode, dynamic or quasi-static
   int dynamicModes() const { return m_; }   // those with their exact response
   int quasiStaticModes() const { return n_qs_; }
@@ -88,6 +106,14 @@ class HigherModes : public timehist::AttachmentInput {
   void step(long k, const double* x, double* out);
   // w, ẇ at the attachments of the state x (2 × modes, column-major).
   void project(const double* x, double* w, double* wd) const;
+  // Every projection samples_ keeps of the state x into row (nproj_ · gears): w, ẇ, then
+  // the scaled derivatives' state parts (see wts_).
+  void projectAll(const double* x, double* row);
+  // samples_ for the window (Hermite or the exact polynomial): once, at the first
+  // evaluation after setWindow().
+  void prepare();
+  // The polynomial of interval k (the exact response's): poly_ from samples_ and u_.
+  void beginPolynomial(long k);
   void sweep();  // Hermite: samples_ and last_x_ from the window's start
   // Hermite, short windows (built Exact: see impulse_): samples_ as the window's free
   // response (kept while its start state is the same) plus the inputs' convolution with
@@ -149,6 +175,24 @@ class HigherModes : public timehist::AttachmentInput {
   Eigen::VectorXd free_u_;
   long free_n0_ = -1;
   Eigen::VectorXd w_, wd_;  // per gear, scratch
+  // The exact response's polynomial (see BetweenSamples): P derivatives a side, or 0 (the
+  // series); order_: the P in use (1: the cubic, BetweenSamples::Hermite).
+  int exact_order_ = 0, order_ = 1;
+  // Projections a gear in samples_, impulse_ and free_ (column n·ng + g): n = 0 w, n = 1
+  // ẇ, n ≥ 2 the state part of the scaled derivative ŵ_n = dt^n/n!·w^(n) (the sample's
+  // own, from the right: the interval's slope enters below). 2 unless built Exact with a
+  // polynomial.
+  int nproj_ = 2;
+  // Per n ≥ 2 and gear (at ((n − 2)·ng + g)·2m): the weights of q_j and q̇_j (interleaved,
+  // as the state) in ŵ_n's state part; gin_, din_ (row (n − 2)·ng + g, a column an
+  // input): the weights of the input at the sample and of its change over the interval.
+  std::vector<double> wts_;
+  Eigen::MatrixXd gin_, din_;
+  // The polynomial of interval poly_k_: per gear, a_0 … a_P then b_0 … b_P
+  // (p = (1 − x)^(P+1)·A(x) + x^(P+1)·B(1 − x), x = τ/dt); binom_[k] = C(P + k, k).
+  std::vector<double> poly_, binom_, ya_, yb_;
+  long poly_k_ = 0;
+  bool has_poly_ = false, ready_ = false;
 };
 
 }  // namespace taxidyn::synth
