@@ -732,7 +732,7 @@ AnalysisParams readAnalysis(TableReader& root, int dofs, const timehist::MotionP
   for (std::size_t i : picked) a.stop_on.push_back(stops[i]);
   const bool iterative = a.method == Method::Iterative;
   for (const char* key : {"iteration_tolerance", "max_iterations", "nonconvergence", "iteration_window", "anderson_depth",
-                          "cheap_passes", "first_pass_tolerance"}) {
+                          "cheap_passes", "first_pass_tolerance", "causal_first_pass"}) {
     if (!iterative && r.has(key))
       r.fail(key, r.seen(key, 0.0), "only with method = \"iterative\"");
   }
@@ -747,6 +747,7 @@ AnalysisParams readAnalysis(TableReader& root, int dofs, const timehist::MotionP
         r.integer("iteration_window", 16, kMaxWindow, "a window length in samples", a.iteration_window);
     a.anderson_depth = r.integer("anderson_depth", 0, 50, "a count of past passes (0: none)", a.anderson_depth);
     a.cheap_passes = r.boolean("cheap_passes", a.cheap_passes);
+    a.causal_first_pass = r.boolean("causal_first_pass", a.causal_first_pass);
     // Left 0 (100 × the tolerance in use, run::Simulation) unless given; at least the
     // tolerance in use (checked there, where it is known).
     a.first_pass_tolerance = r.real("first_pass_tolerance", {Sign::Positive, "-"}, 0.0);

@@ -468,6 +468,7 @@ Simulation::Simulation(const Model& model)
                                                iterative_ ? std::min(a_.iteration_window, w) : w, between,
                                                2.0 * std::numbers::pi * a_.quasi_static_above);
     cheap_passes_ = iterative_ && a_.cheap_passes && hi_->dynamicModes() >= kCheapFrom;
+    causal_first_ = iterative_ && a_.causal_first_pass && hi_->canFollow();
     if (hi_->quasiStaticModes() > 0)
       spdlog::info("coupling: {} higher modes exact, {} above {} [1/time] by their static flexibility "
                    "(analysis.quasi_static_above)",
@@ -697,7 +698,7 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
   const int most = a_.max_iterations;
   double change = 0.0, before = 0.0;  // the last pass's change and the one before's
   bool exact = !cheap_passes_;
-  int pass = 0;
+  int pass = 0, mixed = 0;  // passes so far, and those the mix has seen
   for (;;) {
     ++pass;
     if (pass > 1) st.th = th_start_;
@@ -732,15 +733,31 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
     // every later one take the tolerance in use.
     const bool loose = pass == 1 && pass < most && c.last_passes > 1 && a_.first_pass_tolerance > a_.tolerance;
     th_.setTolerance(loose ? a_.first_pass_tolerance : a_.tolerance);
+    // That pass is causal where the higher modes can follow: they see each sample's strut
+    // forces as the pass makes them, the later samples' extrapolated, instead of the
+    // last window's held (its own forces in place of a guess for all but the step ahead).
+    const bool causal = pass == 1 && pass < most && c.last_passes > 1 && causal_first_;
     hi_->setBetween(cheap ? synth::BetweenSamples::Hermite : synth::BetweenSamples::Exact);
     hi_->setWindow(c.hi, hu_);
+    if (causal) hi_->follow(fs0_.data(), ng);
+    th_.setCausal(causal);
     th_.process(st.th, rows, modal, gear, sel);
+    if (causal) {
+      hi_->follow(nullptr, 0);
+      th_.setCausal(false);
+    }
     std::swap(hu_, hu_last_);
     strutInputs(gear, hu_);
-    before = pass == 1 ? std::numeric_limits<double>::infinity() : change;
+    before = pass == 1 || mixed == 0 ? std::numeric_limits<double>::infinity() : change;
     change = 0.0;
     for (int i = 0; i < rows; ++i) {
       for (int g = 0; g < ng; ++g) change = std::max(change, std::abs(hu_.data(i, g) - hu_last_.data(i, g)) / scale_[g]);
+    }
+    // A causal pass's input is its own output, but for the step ahead: no residual. The
+    // next pass takes its forces as they are and is the first the mix sees.
+    if (causal) {
+      change = std::numeric_limits<double>::infinity();
+      continue;
     }
     if ((exact && !loose && change <= a_.iteration_tolerance) || hi_->modes() == 0) break;
     if (pass < most && mix_) {
@@ -748,7 +765,7 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
       // as the change is, per gear against its scale), in place of this pass's forces.
       // The lift's column, the same in every pass, has no residual and stays exact.
       const int n = rows * static_cast<int>(hu_.data.cols());
-      if (pass == 1) mix_->reset(n, mix_w_.data());
+      if (mixed++ == 0) mix_->reset(n, mix_w_.data());
       mix_->step(hu_last_.data.data(), hu_.data.data(), hu_.data.data());
     }
     if (pass == most) {

@@ -123,6 +123,7 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
     for (int j = 0; j < m_; ++j) r2[2 * j] = r2[2 * j + 1] = rows(g, j);
   }
   u_.setZero(window + 2, participation.cols());
+  follow_off_.reserve(static_cast<size_t>(participation.cols()));  // follow() does not allocate
   cur_x_.setZero(2, m_);
   exact_capable_ = between == BetweenSamples::Exact;
   const int ni = static_cast<int>(participation.cols());
@@ -207,6 +208,18 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
         projectAll(x.data(), &impulse_(i * (window + 3) + j, 0));
       }
     }
+    // The causal inputs' step and ramp responses (follow()).
+    step_ = impulse_;
+    ramp_ = impulse_;
+    for (int i = 0; i < ni; ++i) {
+      for (int j = 0; j < window + 3; ++j) {
+        const int row = i * (window + 3) + j;
+        if (j == 0) continue;  // step(0) = ramp(0) = impulse(0)
+        step_.row(row) += step_.row(row - 1);
+        ramp_.row(row) = ramp_.row(row - 1) + step_.row(row);
+      }
+    }
+    known_.setZero(window + 3, nproj_ * ng_);
   }
 }
 
@@ -252,6 +265,7 @@ void HigherModes::prepare() {
   // From the window's start state (stateAt() may have moved cur_x_ since).
   if (exact_capable_) std::copy(xs_.data(), xs_.data() + 2 * m_, cur_x_.data());
   cur_k_ = n0_ - 1;
+  valid_rows_ = rows_in_ + 3;  // every row (unless causal: convolve())
   if (impulse_.rows() > 0) {
     convolve();
   } else {
@@ -282,6 +296,16 @@ void HigherModes::convolve() {
     }
     cur_x_ = free_x_;
   }
+  if (follow_n_ > 0) {
+    // Causal: the free response and the inputs not followed now, the followed ones as
+    // they are told (sampled()), each row as it is asked for (ensureRows()).
+    for (int r = 0; r <= last; ++r)
+      for (int k = 0; k < used; ++k) known_(r, k) = free_(r, k);
+    for (int s = 1; s <= last; ++s) addResponse(known_, s, follow_n_, ni, used);
+    known_k_ = 0;
+    valid_rows_ = 0;
+    return;
+  }
   // The free response plus each input's response from its sample on (rows r ≥ s of
   // samples_ and rows 0 … last − s of its impulse response: contiguous, one long sum).
   const int lags = static_cast<int>(impulse_.rows()) / ni;
@@ -305,6 +329,80 @@ void HigherModes::convolve() {
       }
     }
   }
+}
+
+void HigherModes::addResponse(stream::RowMatrix& out, int s, int i0, int i1, int used) {
+  const int nc = nproj_ * ng_, last = rows_in_ + 2;
+  const int lags = static_cast<int>(impulse_.rows()) / static_cast<int>(u_.cols());
+  const double* u = &u_(std::min(s, rows_in_ + 1), 0);
+  for (int i = i0; i < i1; ++i) {
+    const double ui = u[i];
+    const double* h = &impulse_(static_cast<Eigen::Index>(i) * lags, 0);
+    if (used == nc) {
+      double* o = &out(s, 0);
+      const int len = (last - s + 1) * nc;
+      for (int l = 0; l < len; ++l) o[l] += h[l] * ui;
+    } else {
+      for (int r = 0; r <= last - s; ++r) {
+        double* o = &out(s + r, 0);
+        const double* hr = h + static_cast<std::ptrdiff_t>(r) * nc;
+        for (int l = 0; l < used; ++l) o[l] += hr[l] * ui;
+      }
+    }
+  }
+}
+
+void HigherModes::ensureRows(int upto) {
+  // Row r past the last sample told (k): known_ plus each followed input's line from k,
+  // u_k + slope·(s − k) at the samples s > k: its step and ramp responses r − k − 1
+  // samples on. The row after the window's extrapolated one holds it (u_'s rows end
+  // there): that row, the last, has its own input's lag-0 share one slope less.
+  const int ni = static_cast<int>(u_.cols()), used = order_ >= 2 ? nproj_ * ng_ : 2 * ng_;
+  const int lags = static_cast<int>(impulse_.rows()) / ni, k = known_k_, last = rows_in_ + 2;
+  for (int r = valid_rows_; r <= upto; ++r) {
+    double* out = &samples_(r, 0);
+    const double* kn = &known_(r, 0);
+    for (int l = 0; l < used; ++l) out[l] = kn[l];
+    if (r <= k) continue;
+    for (int g = 0; g < follow_n_; ++g) {
+      const double uk = u_(k, g), slope = u_(std::min(k + 1, rows_in_ + 1), g) - uk;
+      const double* st = &step_(static_cast<Eigen::Index>(g) * lags + (r - k - 1), 0);
+      const double* rp = &ramp_(static_cast<Eigen::Index>(g) * lags + (r - k - 1), 0);
+      for (int l = 0; l < used; ++l) out[l] += st[l] * uk + rp[l] * slope;
+      if (r == last) {
+        const double* h0 = &impulse_(static_cast<Eigen::Index>(g) * lags, 0);
+        for (int l = 0; l < used; ++l) out[l] -= h0[l] * slope;
+      }
+    }
+  }
+  valid_rows_ = std::max(valid_rows_, upto + 1);
+}
+
+void HigherModes::follow(const double* offsets, int n) {
+  if (n > 0 && !canFollow()) throw std::logic_error("HigherModes::follow: built Hermite or for long windows");
+  if (n > static_cast<int>(u_.cols())) throw std::invalid_argument("HigherModes::follow: more inputs than it has");
+  follow_off_.assign(offsets, offsets + n);
+  follow_n_ = n;
+  ready_ = has_poly_ = false;
+}
+
+void HigherModes::sampled(long step, const double* strut_force) {
+  if (follow_n_ == 0) return;
+  const long r = step - (n0_ - 1);
+  if (r < 1 || r > rows_in_) return;
+  for (int g = 0; g < follow_n_; ++g) {
+    const double v = strut_force[g] - follow_off_[static_cast<size_t>(g)], slope = v - u_(r - 1, g);
+    u_(r, g) = v;
+    for (long q = r + 1; q <= rows_in_ + 1; ++q) u_(q, g) = v + slope * static_cast<double>(q - r);
+  }
+  // Its response into known_.
+  if (!ready_) prepare();
+  {
+    for (int g = 0; g < follow_n_; ++g) addResponse(known_, static_cast<int>(r), g, g + 1, order_ >= 2 ? nproj_ * ng_ : 2 * ng_);
+    known_k_ = static_cast<int>(r);
+  }
+  valid_rows_ = std::min(valid_rows_, static_cast<int>(r));
+  if (has_poly_ && poly_k_ >= step - 1) has_poly_ = false;
 }
 
 void HigherModes::sweep() {
@@ -535,6 +633,7 @@ void HigherModes::dynamicAt(long k, double tau, double* w, double* wd) {
   }
   if (order_ >= 2) {
     if (!ready_) prepare();
+    if (k - (n0_ - 1) + 1 >= valid_rows_) ensureRows(static_cast<int>(k - (n0_ - 1) + 1));
     if (!has_poly_ || poly_k_ != k) beginPolynomial(k);
     const int P = order_;
     const double x = tau / dt_, y = 1.0 - x;
@@ -558,6 +657,7 @@ void HigherModes::dynamicAt(long k, double tau, double* w, double* wd) {
   if (order_ == 1) {
     if (!ready_) prepare();
     const long r = k - (n0_ - 1);
+    if (r + 1 >= valid_rows_) ensureRows(static_cast<int>(r + 1));
     for (int g = 0; g < ng_; ++g) {
       const HermiteValue v = hermite(tau, 0.0, dt_, samples_(r, g), samples_(r + 1, g), samples_(r, ng_ + g),
                                      samples_(r + 1, ng_ + g));

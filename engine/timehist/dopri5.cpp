@@ -277,6 +277,7 @@ void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& mo
     strutForces(0, count);
     for (int k = 0; k < count; ++k) {  // in time order, so the first fault is reported
       checkStrutForces(k);
+      if (causal_ && input_) input_->sampled(modal.first_step + bat_row_[k], &bat_f_[static_cast<size_t>(k) * gears()]);
       if (bat_full_[k]) {
         xs_ = bat_x_.col(k);
         rhsWithStrutForces(k, xs_, &bat_piece_[static_cast<size_t>(k) * gears()], work_.k1, eval_.data());
@@ -293,6 +294,7 @@ void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& mo
       const double tn = static_cast<double>(st.step) * dt_;
       // Step until the sample lies in [t0, t0 + h): at a kink the step that starts there.
       while (!(tn < st.t0 + st.h)) {
+        if (causal_) flush();  // the step's samples, before the next step sees the input
         dopriStep(st);
         stale = true;
       }

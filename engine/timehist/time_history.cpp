@@ -302,6 +302,7 @@ void TimeHistory::processRk4(TimeHistoryState& st, int rows, stream::Chunk& moda
         // the events watch there: the end of the step before, the start of this one.
         rhs(a, st.x, piece_.data(), work_.k1, eval_.data(), watch_b_.data());
         record(i, st.x, modal, gear);
+        if (causal_ && input_) input_->sampled(st.step, &gear.data(i, 0));
         if (i > 0) detectEvents(static_cast<double>(st.step - 1) * dt_, a);
         std::swap(watch_a_, watch_b_);
       }

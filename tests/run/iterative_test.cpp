@@ -83,12 +83,15 @@ TEST(Iterative, EightOfFourteenIsTheDirectFourteenToTheHoldsSecondOrderError) {
 }
 
 TEST(Iterative, ItsErrorFallsWithTheIterationToleranceToTheHolds) {
+  // With a held first pass: a causal one (the default) is already within ~1e-5 of range
+  // of the fixed point, so that even 1e-2 leaves only the hold (see the causal test).
   const std::vector<std::string> common{"motion.duration=6.0"};
   const Result d = runSets(with(kDirect14, common));
   std::vector<double> err;
   std::vector<double> passes;
   for (const char* tol : {"1e-2", "1e-4", "1e-7"}) {
-    const Result it = runSets(with(kIterative, with(common, {std::string("analysis.iteration_tolerance=") + tol})));
+    const Result it = runSets(with(kIterative, with(common, {std::string("analysis.iteration_tolerance=") + tol,
+                                                             "analysis.causal_first_pass=false"})));
     err.push_back(maxRelDiff(d.out, it.out));
     passes.push_back(static_cast<double>(it.stats.iterations) / it.stats.windows);
     std::printf("iteration tolerance %s: %.3e of range from direct-14, %.3f passes per window\n", tol, err.back(),
@@ -149,9 +152,12 @@ TEST(Iterative, WindowLengthChangesNothingBeyondTheIterationTolerance) {
 TEST(Iterative, AndersonsMixOfThePassesConvergesToTheSameAnswerInFewerPasses) {
   // analysis.anderson_depth (default 5): each pass's input mixed from the last ones
   // (common::Anderson) instead of the last pass's strut forces alone. The same fixed
-  // point: the strut forces within the tolerance of the plain iteration's.
+  // point: the strut forces within the tolerance of the plain iteration's. From a held
+  // first pass: after a causal one (the default) the passes left are too few for the mix
+  // to save one (the reference: 2.31 passes a window either way).
   const double tol = 1e-7;
-  const std::vector<std::string> common{"analysis.tolerance=1e-11", "analysis.iteration_tolerance=1e-7"};
+  const std::vector<std::string> common{"analysis.tolerance=1e-11", "analysis.iteration_tolerance=1e-7",
+                                        "analysis.causal_first_pass=false"};
   const Result plain = runSets(with(kIterative, with(common, {"analysis.anderson_depth=0"})));
   const Result mixed = runSets(with(kIterative, common));
   for (const char* g : {"nose", "main"}) {
@@ -382,7 +388,8 @@ TEST(Iterative, ItsKeysAreRefusedWithOtherMethods) {
   const auto g = taxidyn::testing::configErrorOf(
       [] { taxidyn::testing::referenceConfig(with(kIterative, {"analysis.decoupling_estimate=true"})); });
   EXPECT_EQ(g.key(), "analysis.decoupling_estimate");
-  for (const char* key : {"analysis.iteration_window=64", "analysis.anderson_depth=3", "analysis.cheap_passes=false"}) {
+  for (const char* key : {"analysis.iteration_window=64", "analysis.anderson_depth=3", "analysis.cheap_passes=false",
+                          "analysis.causal_first_pass=false"}) {
     const auto h = taxidyn::testing::configErrorOf([&] { taxidyn::testing::referenceConfig({key}); });
     EXPECT_EQ(h.key(), std::string(key).substr(0, std::string(key).find('='))) << key;
     EXPECT_NE(h.detail().find("only with method = \"iterative\""), std::string::npos) << h.detail();
@@ -397,4 +404,33 @@ TEST(Iterative, ItsKeysAreRefusedWithOtherMethods) {
   const auto n = taxidyn::testing::configErrorOf(
       [] { taxidyn::testing::referenceConfig(with(kIterative, {"analysis.iteration_window=8"})); });
   EXPECT_EQ(n.key(), "analysis.iteration_window");
+}
+
+TEST(Iterative, ACausalFirstPassReachesTheSameFixedPointInFewerPasses) {
+  // analysis.causal_first_pass (default true): each window's first pass sees the higher
+  // modes driven by its own strut forces as it makes them (the samples ahead on the line
+  // through the last two) instead of the last window's, held. The same fixed point: the
+  // strut forces within the tolerance of the held first pass's; fewer passes.
+  const double tol = 1e-7;
+  const std::vector<std::string> common{"analysis.tolerance=1e-11", "analysis.iteration_tolerance=1e-7"};
+  const Result held = runSets(with(kIterative, with(common, {"analysis.causal_first_pass=false"})));
+  const Result causal = runSets(with(kIterative, common));
+  for (const char* g : {"nose", "main"}) {
+    const std::string name = std::string(g) + ".strut_force";
+    const double rel = strutForceDiff(held, causal, g);
+    std::printf("causal against held first passes: %s %.3e of its static strut force\n", name.c_str(), rel);
+    EXPECT_LT(rel, 3.0 * tol) << name;
+  }
+  std::printf("passes: held %ld (%.3f a window), causal %ld (%.3f)\n", held.stats.iterations,
+              static_cast<double>(held.stats.iterations) / held.stats.windows, causal.stats.iterations,
+              static_cast<double>(causal.stats.iterations) / causal.stats.windows);
+  EXPECT_EQ(held.stats.windows, causal.stats.windows);
+  EXPECT_LT(static_cast<double>(causal.stats.iterations), 0.8 * static_cast<double>(held.stats.iterations));
+  EXPECT_EQ(causal.stats.unconverged, 0);
+  // Windows above 64 samples (their higher modes stepped, not convolved) cannot follow:
+  // the held first pass, the same passes.
+  const Result long_held = runSets(with(kIterative, with(common, {"analysis.iteration_window=128",
+                                                                   "analysis.causal_first_pass=false"})));
+  const Result long_causal = runSets(with(kIterative, with(common, {"analysis.iteration_window=128"})));
+  EXPECT_EQ(long_held.stats.iterations, long_causal.stats.iterations);
 }

@@ -452,3 +452,60 @@ TEST(HigherModes, ThePolynomialsDegreeIsTheLeastItsErrorBoundAllows) {
     EXPECT_LT(worst_v, 1e-11) << theta;
   }
 }
+
+TEST(HigherModes, FollowingTheStrutForcesAsTheyAreToldIsTheResponseToTheInputsSoFarAndTheirLine) {
+  // A causal pass (follow()): the window set with its inputs held at the start's, then
+  // told each sample's strut forces (less the offsets) in time order. After sample k is
+  // told, the response up to it is that to the true inputs, and after it that to the
+  // line through samples k − 1 and k: each the same, to round-off, as a window set with
+  // those inputs whole (polynomial and cubic between samples).
+  const Modes3Nyquist s;
+  const double off[2] = {120.0, -80.0};
+  const stream::Chunk u = inputs(0, 40);
+  for (const auto between : {synth::BetweenSamples::Exact, synth::BetweenSamples::Hermite}) {
+    synth::HigherModes hm(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 48);
+    synth::HigherModes ref(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 48);
+    ASSERT_TRUE(hm.canFollow());
+    hm.setBetween(between);
+    ref.setBetween(between);
+    stream::Chunk held = u;
+    for (int i = 0; i < u.rows; ++i) held.data.row(i).setZero();  // the start's input (at rest)
+    hm.setWindow(hm.initialState(), held);
+    hm.follow(off, 2);
+    double worst = 0.0, scale = 0.0;
+    double w[2], wd[2];
+    hm.at(0.5 * kDt, w, wd);  // evaluated before anything is told
+    for (int k = 0; k < u.rows; ++k) {
+      const double f[2] = {u.data(k, 0) + off[0], u.data(k, 1) + off[1]};
+      hm.sampled(k, f);
+      if (k % 7 != 3) continue;
+      // The inputs as hm sees them now: the true ones to k, then their line.
+      stream::Chunk seen = u;
+      for (int i = k + 1; i < u.rows; ++i)
+        for (int g = 0; g < 2; ++g) {
+          const double prev = k > 0 ? u.data(k - 1, g) : 0.0;
+          seen.data(i, g) = u.data(k, g) + (u.data(k, g) - prev) * (i - k);
+        }
+      ref.setWindow(ref.initialState(), seen);
+      for (double t : {(k - 0.6) * kDt, k * kDt, (k + 0.3) * kDt, (k + 2.7) * kDt, (k + 5.5) * kDt}) {
+        if (t < 0 || t > u.rows * kDt) continue;  // the window and the next one's first sample
+        double a[2], ad[2], b[2], bd[2];
+        hm.at(t, a, ad);
+        ref.at(t, b, bd);
+        for (int g = 0; g < 2; ++g) {
+          scale = std::max({scale, std::abs(b[g]), std::abs(bd[g]) * kDt});
+          worst = std::max({worst, std::abs(a[g] - b[g]), std::abs(ad[g] - bd[g]) * kDt});
+        }
+      }
+    }
+    hm.follow(nullptr, 0);
+    std::printf("%s: causal against whole windows %.2e of the largest\n",
+                between == synth::BetweenSamples::Exact ? "polynomial" : "cubic", worst / scale);
+    EXPECT_GT(scale, 0.0);
+    EXPECT_LT(worst, 1e-13 * scale);
+  }
+  // One built for long windows (its samples stepped, not convolved) cannot follow.
+  synth::HigherModes swept(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 100);
+  EXPECT_FALSE(swept.canFollow());
+  EXPECT_THROW(swept.follow(off, 2), std::logic_error);
+}

@@ -313,7 +313,7 @@ def iterative(R, P, F):
             f"rate {res['order']:.2f} ({sci(e0)} → {sci(e1)})",
             (ORDER["hybrid"] - RATE_SLACK) / max(res["order"], 1e-9))
     loose, tight = res["tol"][0], res["tol"][-1]
-    F.check(loose["err"] > 3 * tight["err"], "iterative: a loose iteration tolerance costs accuracy",
+    F.check(loose["err"] > 3 * tight["err"], "iterative, held first pass: a loose iteration tolerance costs accuracy",
             f"{sci(loose['err'])} at {loose['tol']:g} against {sci(tight['err'])} at {tight['tol']:g}",
             3 * tight["err"] / loose["err"])
     # The plain hybrid's decoupling estimate against its measured strut-force error.

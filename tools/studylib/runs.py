@@ -44,6 +44,8 @@ def label(s):
         txt = f"{s['config']}: {txt}"
     if s.get("itol"):
         txt += f", iteration tol {s['itol']:g}"
+    if s.get("causal") is False:
+        txt += ", held first pass"
     txt += f", dt {s['dt']:g}"
     if s.get("fd_dt"):
         txt += f", fd_dt {s['fd_dt']:g}"
@@ -55,16 +57,19 @@ def label(s):
 
 
 def case(method, th, fd=None, dt=None, dur=10.0, fd_dt=None, integ=None, tol=None, itol=None,
-         config=None):
+         config=None, causal=None):
     """A run: integ None is the engine's default time integrator; itol the iterative
     hybrid's iteration tolerance (None: the engine's); config a key of the Runner's
-    configs (None: the reference)."""
+    configs (None: the reference); causal False: the iterative hybrid's first pass held
+    (analysis.causal_first_pass = false; None: the engine's default, causal)."""
     s = {"method": method, "th": th, "fd": fd if method in ("hybrid", "iterative") else None,
          "dt": dt, "dur": dur, "fd_dt": fd_dt, "integ": integ, "tol": tol}
     if itol is not None:
         s["itol"] = itol
     if config is not None:
         s["config"] = config
+    if causal is not None:
+        s["causal"] = causal
     return tuple(sorted(s.items()))
 
 
@@ -104,6 +109,8 @@ class Runner:
             sets["analysis.tolerance"] = repr(s["tol"])
         if s.get("itol") is not None:
             sets["analysis.iteration_tolerance"] = repr(s["itol"])
+        if s.get("causal") is False:
+            sets["analysis.causal_first_pass"] = "false"
         cmd = [str(self.exe), "run", str(self.configs[s.get("config")]), "-o", str(csv), "--summary", str(summ), "-q"]
         for k, v in sets.items():
             cmd += ["--set", f"{k}={v}"]
@@ -182,7 +189,9 @@ class Plan:
         # The iterative hybrid 8/14: its iteration tolerance, and dt halved (against
         # direct-14 at each dt, the engine's default integrator and tolerances).
         self.itols = [1e-2, 1e-7] if quick else [1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-9]
-        self.iter_tol = {tol: I(8, 14, dt=dt_ref, dur=d, itol=tol) for tol in self.itols}
+        # From a held first pass: a causal one (the default) is within ~1e-5 of range of the
+        # fixed point already, so that even 0.01 leaves only the hold.
+        self.iter_tol = {tol: I(8, 14, dt=dt_ref, dur=d, itol=tol, causal=False) for tol in self.itols}
         self.iter_dt = {dt: (I(8, 14, dt=dt, dur=d), D(14, dt=dt, dur=d))  # the default tolerance
                         for dt in (dt_ref, dt_ref / 2)}
         # The 600-element beam (1202 modes), full study only: iterative 8/1202 and 8/p,

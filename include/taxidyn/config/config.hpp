@@ -71,6 +71,9 @@ struct AnalysisParams {
   // The early passes see the exact higher modes through the cubic Hermite interpolant of
   // their sample states (with many of them: run::Simulation) [-].
   bool cheap_passes = true;
+  // That first pass causal: the higher modes see each sample's strut forces as the pass
+  // makes them (iteration windows of at most 64 samples: synth::HigherModes::follow) [-].
+  bool causal_first_pass = true;
   bool stop_unconverged = true;  // nonconvergence = "stop" (exit 3) or "warn" (go on, counted)
   // Hybrid: run the first correction of the iterative method beside it and report its
   // size per gear (the decoupling estimate) [-].

@@ -243,6 +243,7 @@ class Simulation {
   std::vector<double> scale_;                      // iterative: per gear, the scale of the change [force]
   std::unique_ptr<Anderson> mix_;                  // iterative: the passes' acceleration
   bool cheap_passes_ = false;                      // iterative: early passes on the Hermite interpolant
+  bool causal_first_ = false;                      // iterative: the first pass causal (HigherModes::follow())
   std::vector<double> mix_w_;                      // its weights (sample-major, as hu_'s rows)
   CouplingState coupling_;                         // its counters after the last window
 };

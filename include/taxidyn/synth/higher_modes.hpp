@@ -91,8 +91,17 @@ class HigherModes : public timehist::AttachmentInput {
   // st advanced over the window (to the sample after its last), with its inputs.
   void commit(HigherModesState& st);
 
+  // Causal inputs (built Exact for windows of at most kConvolveUpTo samples: canFollow()):
+  // from the next sampled() on, until follow(nullptr, 0), inputs g < n at each sample the
+  // time history tells are its strut forces less offsets[g], and those after it the line
+  // through it and the sample before; the window's response follows them (its samples
+  // recomputed from the first changed one as they are next asked for).
+  bool canFollow() const { return impulse_.rows() > 0; }
+  void follow(const double* offsets, int n);
+
   void from(double t) override;
   void at(double t, double* w, double* wd) override;
+  void sampled(long step, const double* strut_force) override;
 
  private:
   long interval(double t, double& tau) const;  // the sample interval containing t, τ in it
@@ -119,6 +128,11 @@ class HigherModes : public timehist::AttachmentInput {
   // response (kept while its start state is the same) plus the inputs' convolution with
   // the attachments' response to a unit input.
   void convolve();
+  // Causal inputs: samples_' rows valid_rows_ … upto from known_ and the extrapolation.
+  void ensureRows(int upto);
+  // known_'s rows r ≥ from plus the inputs i of [i0, i1) at sample row s ≥ 1 (u_'s row
+  // min(s, rows + 1)), through impulse_: rows r ≥ s, the columns in use.
+  void addResponse(stream::RowMatrix& out, int s, int i0, int i1, int used);
 
   // The modes split by quasi_static_above: the dynamic ones' data, and the others'
   // static flexibility at the attachments (gears × inputs).
@@ -193,6 +207,17 @@ class HigherModes : public timehist::AttachmentInput {
   std::vector<double> poly_, binom_, ya_, yb_;
   long poly_k_ = 0;
   bool has_poly_ = false, ready_ = false;
+  // Causal inputs (follow()): the offsets, the inputs they apply to (0: none), and the
+  // leading rows of samples_ that are up to date with u_.
+  std::vector<double> follow_off_;
+  int follow_n_ = 0, valid_rows_ = 0;
+  // Causal inputs: step_ and ramp_ (impulse_'s layout) the response j samples after a
+  // unit input held from a sample on, and after one growing by one a sample from it
+  // (Σ_{l≤j} impulse(l), Σ_{l≤j} step(l)); known_ (samples_' layout): the free response
+  // plus the inputs' response up to the last sample told (known_k_, a row), those not
+  // followed throughout.
+  stream::RowMatrix step_, ramp_, known_;
+  int known_k_ = 0;
 };
 
 }  // namespace taxidyn::synth

@@ -14,6 +14,13 @@ class AttachmentInput {
   // Displacement w[g] and velocity wd[g] increments (about the static state) at gear g's
   // attachment at time t, one per gear [length, length/time].
   virtual void at(double t, double* w, double* wd) = 0;
+  // A causal time history's sample (TimeHistory::setCausal()): the strut forces at sample
+  // `step`, one per gear [force], told in time order before the time history steps past
+  // that sample, so that its later steps may see them.
+  virtual void sampled(long step, const double* strut_force) {
+    (void)step;
+    (void)strut_force;
+  }
 };
 
 }  // namespace taxidyn::timehist

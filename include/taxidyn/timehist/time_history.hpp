@@ -140,6 +140,10 @@ class TimeHistory {
   // start, for the rest of that process() call (logged at debug level; counted by
   // replayFallbacks()). *rec must not be the record being written.
   void replaySteps(const StepRecord* rec) { replay_ = rec; }
+  // From the next process() on, the attachment input is told each sample's strut forces
+  // before any step past that sample (AttachmentInput::sampled()): the adaptive scheme
+  // evaluates them at the end of each step instead of in batches of kBatchSamples.
+  void setCausal(bool causal) { causal_ = causal; }
   // Adaptive scheme: the error control's tolerance from the next step on (> 0) [-].
   void setTolerance(double tolerance) { ip_.tolerance = tolerance; }
   double tolerance() const { return ip_.tolerance; }
@@ -284,6 +288,7 @@ class TimeHistory {
   const StepRecord* replay_ = nullptr;
   size_t replay_next_ = 0;
   bool replay_off_ = false;
+  bool causal_ = false;  // setCausal()
   long fallbacks_ = 0;
   long rhs_count_ = 0;
   long split_count_ = 0;
