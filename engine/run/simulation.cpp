@@ -25,8 +25,11 @@ namespace taxidyn::run {
 
 namespace {
 // The iterative hybrid's passes see the exact higher modes from the one after a change of
-// at most this times the iteration tolerance on (see iterateSpan()).
-constexpr double kCheapUntil = 10.0;
+// at most this times the iteration tolerance on (see iterateSpan()). After a causal first
+// pass a window's passes contract its change ~20 times each, so that an exact pass after
+// one of 30 × the tolerance often ends it: the 8 quick moonshot cases 3.96 → 3.70 passes
+// a window and 3 % less time than at 10 (20: 3.78; 50: 3.63 and the same time as 30).
+constexpr double kCheapUntil = 30.0;
 // ... and see them through the Hermite interpolant before, with this many exact modes or more.
 constexpr int kCheapFrom = 24;
 // The first pass's default tolerance against the one in use (analysis.first_pass_tolerance):
