@@ -296,39 +296,15 @@ void HigherModes::convolve() {
     }
     cur_x_ = free_x_;
   }
-  if (follow_n_ > 0) {
-    // Causal: the free response and the inputs not followed now, the followed ones as
-    // they are told (sampled()), each row as it is asked for (ensureRows()).
-    for (int r = 0; r <= last; ++r)
-      for (int k = 0; k < used; ++k) known_(r, k) = free_(r, k);
-    for (int s = 1; s <= last; ++s) addResponse(known_, s, follow_n_, ni, used);
-    known_k_ = 0;
-    valid_rows_ = 0;
-    return;
-  }
   // The free response plus each input's response from its sample on (rows r ≥ s of
   // samples_ and rows 0 … last − s of its impulse response: contiguous, one long sum).
-  const int lags = static_cast<int>(impulse_.rows()) / ni;
+  // Causal (follow()): into known_, the inputs not followed now, the followed ones as
+  // they are told (sampled()), and each row of samples_ as it is asked for (ensureRows()).
+  stream::RowMatrix& out = follow_n_ > 0 ? known_ : samples_;
   for (int r = 0; r <= last; ++r)
-    for (int k = 0; k < used; ++k) samples_(r, k) = free_(r, k);
-  for (int s = 1; s <= last; ++s) {
-    const double* u = &u_(std::min(s, rows_in_ + 1), 0);
-    for (int i = 0; i < ni; ++i) {
-      const double ui = u[i];
-      const double* h = &impulse_(static_cast<Eigen::Index>(i) * lags, 0);
-      if (used == nc) {
-        double* out = &samples_(s, 0);
-        const int len = (last - s + 1) * nc;
-        for (int l = 0; l < len; ++l) out[l] += h[l] * ui;
-      } else {
-        for (int r = 0; r <= last - s; ++r) {
-          double* out = &samples_(s + r, 0);
-          const double* hr = h + static_cast<std::ptrdiff_t>(r) * nc;
-          for (int l = 0; l < used; ++l) out[l] += hr[l] * ui;
-        }
-      }
-    }
-  }
+    for (int k = 0; k < used; ++k) out(r, k) = free_(r, k);
+  for (int s = 1; s <= last; ++s) addResponse(out, s, follow_n_, ni, used);
+  if (follow_n_ > 0) known_k_ = valid_rows_ = 0;
 }
 
 void HigherModes::addResponse(stream::RowMatrix& out, int s, int i0, int i1, int used) {
