@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <initializer_list>
 #include <random>
 #include <vector>
 
@@ -84,6 +85,53 @@ void reference(const Modes3& s, const stream::Chunk& u, double t, double* w, dou
   }
 }
 
+// hm (set on the window u from rest) against reference() at the times: the largest
+// differences of w and ẇ and their largest values; with `other` (set alike), also the
+// largest difference of hm from it, of either, relative to the reference's value.
+struct Apart {
+  double worst = 0, scale = 0, worst_v = 0, scale_v = 0, other = 0;
+};
+Apart againstReference(const Modes3& s, const stream::Chunk& u, synth::HigherModes& hm,
+                       std::initializer_list<double> times, synth::HigherModes* other = nullptr) {
+  Apart a;
+  for (double t : times) {
+    hm.from(t);
+    double w[2], wd[2], r[2], rd[2], x[2], xd[2];
+    hm.at(t, w, wd);
+    if (other) other->at(t, x, xd);
+    reference(s, u, t, r, rd);
+    for (int g = 0; g < 2; ++g) {
+      a.worst = std::max(a.worst, std::abs(w[g] - r[g]));
+      a.scale = std::max(a.scale, std::abs(r[g]));
+      a.worst_v = std::max(a.worst_v, std::abs(wd[g] - rd[g]));
+      a.scale_v = std::max(a.scale_v, std::abs(rd[g]));
+      if (other)
+        a.other = std::max({a.other, std::abs(w[g] - x[g]) / std::abs(r[g]), std::abs(wd[g] - xd[g]) / std::abs(rd[g])});
+    }
+  }
+  return a;
+}
+
+// Two copies of hm set on u: one asked at each time as they come (back and forth),
+// the other at each after a detour to a later interval; the same bits.
+void expectAnyOrderTheSameBits(const synth::HigherModes& hm, const stream::Chunk& u) {
+  synth::HigherModes a = hm, b = hm;
+  a.setWindow(a.initialState(), u);
+  b.setWindow(b.initialState(), u);
+  a.from(10 * kDt);
+  b.from(10 * kDt);
+  for (double t : {12.3 * kDt, 10.5 * kDt, 20.0 * kDt, 11.1 * kDt, 25.7 * kDt}) {
+    double w[2], wd[2], x[2], xd[2];
+    a.at(t, w, wd);
+    b.at(29.9 * kDt, x, xd);
+    b.at(t, x, xd);
+    for (int g = 0; g < 2; ++g) {
+      EXPECT_EQ(w[g], x[g]) << t;
+      EXPECT_EQ(wd[g], xd[g]) << t;
+    }
+  }
+}
+
 }  // namespace
 
 TEST(HigherModes, OnAndBetweenTheSamplesItIsTheModesResponseToTheHeldForces) {
@@ -91,19 +139,8 @@ TEST(HigherModes, OnAndBetweenTheSamplesItIsTheModesResponseToTheHeldForces) {
   synth::HigherModes hm(s.omega, s.zeta, s.mass, s.part, s.rows, kDt, 64);
   const stream::Chunk u = inputs(0, 40);
   hm.setWindow(hm.initialState(), u);
-  double worst = 0, scale = 0, worst_v = 0, scale_v = 0;
-  for (double t : {0.0, 3 * kDt, 3.3 * kDt, 10.71 * kDt, 25.5 * kDt, 38.9 * kDt, 39 * kDt}) {  // samples 0 … 39
-    hm.from(t);
-    double w[2], wd[2], r[2], rd[2];
-    hm.at(t, w, wd);
-    reference(s, u, t, r, rd);
-    for (int g = 0; g < 2; ++g) {
-      worst = std::max(worst, std::abs(w[g] - r[g]));
-      scale = std::max(scale, std::abs(r[g]));
-      worst_v = std::max(worst_v, std::abs(wd[g] - rd[g]));
-      scale_v = std::max(scale_v, std::abs(rd[g]));
-    }
-  }
+  const Apart ap = againstReference(s, u, hm, {0.0, 3 * kDt, 3.3 * kDt, 10.71 * kDt, 25.5 * kDt, 38.9 * kDt, 39 * kDt});
+  const double worst = ap.worst, scale = ap.scale, worst_v = ap.worst_v, scale_v = ap.scale_v;
   std::printf("against RK4 at dt/2000: displacement %.3e, velocity %.3e of their largest\n", worst / scale,
               worst_v / scale_v);
   EXPECT_GT(scale, 0.0);
@@ -200,19 +237,7 @@ TEST(HigherModes, TheHermiteInterpolantIsTheExactResponseOnTheSamplesAndNearItBe
   EXPECT_LT(between, 1e-3 * scale);
   EXPECT_LT(between_v, 1e-2 * scale_v);
   // Requests in any order after from(): the same bits (the cached ends do not leak).
-  synth::HigherModes a = herm, b = herm;
-  a.setWindow(a.initialState(), u);
-  b.setWindow(b.initialState(), u);
-  a.from(10 * kDt);
-  b.from(10 * kDt);
-  for (double t : {12.3 * kDt, 10.5 * kDt, 20.0 * kDt, 11.1 * kDt, 25.7 * kDt}) {
-    double w[2], wd[2], x[2], xd[2];
-    a.at(t, w, wd);
-    b.at(29.9 * kDt, x, xd);
-    b.at(t, x, xd);
-    EXPECT_EQ(w[0], x[0]);
-    EXPECT_EQ(wd[1], xd[1]);
-  }
+  expectAnyOrderTheSameBits(herm, u);
 }
 
 TEST(HigherModes, BuiltExactItsHermiteSamplesAreTheInputsConvolutionsAsTheRecurrencesAre) {
@@ -383,20 +408,10 @@ TEST(HigherModes, BelowNyquistTheExactResponseIsTheHermitePolynomialOfTheModalDe
   const stream::Chunk u = inputs(0, 40);
   hm.setWindow(hm.initialState(), u);
   swept.setWindow(swept.initialState(), u);
-  double worst = 0, scale = 0, worst_v = 0, scale_v = 0, apart = 0;
-  for (double t : {0.0, 3 * kDt, 3.3 * kDt, 10.71 * kDt, 17.02 * kDt, 25.5 * kDt, 31.97 * kDt, 38.9 * kDt, 39 * kDt}) {
-    double w[2], wd[2], r[2], rd[2], x[2], xd[2];
-    hm.at(t, w, wd);
-    swept.at(t, x, xd);
-    reference(s, u, t, r, rd);
-    for (int g = 0; g < 2; ++g) {
-      worst = std::max(worst, std::abs(w[g] - r[g]));
-      scale = std::max(scale, std::abs(r[g]));
-      worst_v = std::max(worst_v, std::abs(wd[g] - rd[g]));
-      scale_v = std::max(scale_v, std::abs(rd[g]));
-      apart = std::max({apart, std::abs(w[g] - x[g]) / std::abs(r[g]), std::abs(wd[g] - xd[g]) / std::abs(rd[g])});
-    }
-  }
+  const Apart ap = againstReference(
+      s, u, hm, {0.0, 3 * kDt, 3.3 * kDt, 10.71 * kDt, 17.02 * kDt, 25.5 * kDt, 31.97 * kDt, 38.9 * kDt, 39 * kDt},
+      &swept);
+  const double worst = ap.worst, scale = ap.scale, worst_v = ap.worst_v, scale_v = ap.scale_v, apart = ap.other;
   std::printf("degree %d polynomial against RK4 at dt/2000: displacement %.3e, velocity %.3e of their largest; "
               "swept against convolved %.1e\n",
               2 * hm.polynomialOrder() + 1, worst / scale, worst_v / scale_v, apart);
@@ -405,19 +420,7 @@ TEST(HigherModes, BelowNyquistTheExactResponseIsTheHermitePolynomialOfTheModalDe
   EXPECT_LT(worst_v, 1e-11 * scale_v);
   EXPECT_LT(apart, 1e-12);
   // Requests in any order: the same bits (each interval's polynomial is made once).
-  synth::HigherModes a = hm, b = hm;
-  a.setWindow(a.initialState(), u);
-  b.setWindow(b.initialState(), u);
-  for (double t : {12.3 * kDt, 10.5 * kDt, 20.0 * kDt, 11.1 * kDt, 25.7 * kDt}) {
-    double w[2], wd[2], x[2], xd[2];
-    a.at(t, w, wd);
-    b.at(29.9 * kDt, x, xd);
-    b.at(t, x, xd);
-    EXPECT_EQ(w[0], x[0]);
-    EXPECT_EQ(w[1], x[1]);
-    EXPECT_EQ(wd[0], xd[0]);
-    EXPECT_EQ(wd[1], xd[1]);
-  }
+  expectAnyOrderTheSameBits(hm, u);
 }
 
 TEST(HigherModes, ThePolynomialsDegreeIsTheLeastItsErrorBoundAllows) {
