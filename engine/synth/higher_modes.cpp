@@ -275,9 +275,7 @@ void HigherModes::prepare() {
 }
 
 void HigherModes::convolve() {
-  const int ni = static_cast<int>(u_.cols()), nc = nproj_ * ng_, last = rows_in_ + 2;
-  // The cubic needs w and ẇ only (each row's first 2·ng columns).
-  const int used = order_ >= 2 ? nc : 2 * ng_;
+  const int ni = static_cast<int>(u_.cols()), last = rows_in_ + 2, used = usedColumns();
   // The free response: once a window (its passes start from the same state and input).
   if (free_n0_ != n0_ || free_x_ != cur_x_ || free_u_ != u_.row(0).transpose()) {
     free_n0_ = n0_;
@@ -333,7 +331,7 @@ void HigherModes::ensureRows(int upto) {
   // u_k + slope·(s − k) at the samples s > k: its step and ramp responses r − k − 1
   // samples on. The row after the window's extrapolated one holds it (u_'s rows end
   // there): that row, the last, has its own input's lag-0 share one slope less.
-  const int ni = static_cast<int>(u_.cols()), used = order_ >= 2 ? nproj_ * ng_ : 2 * ng_;
+  const int ni = static_cast<int>(u_.cols()), used = usedColumns();
   const int lags = static_cast<int>(impulse_.rows()) / ni, k = known_k_, last = rows_in_ + 2;
   for (int r = valid_rows_; r <= upto; ++r) {
     double* out = &samples_(r, 0);
@@ -373,10 +371,8 @@ void HigherModes::sampled(long step, const double* strut_force) {
   }
   // Its response into known_.
   if (!ready_) prepare();
-  {
-    for (int g = 0; g < follow_n_; ++g) addResponse(known_, static_cast<int>(r), g, g + 1, order_ >= 2 ? nproj_ * ng_ : 2 * ng_);
-    known_k_ = static_cast<int>(r);
-  }
+  addResponse(known_, static_cast<int>(r), 0, follow_n_, usedColumns());
+  known_k_ = static_cast<int>(r);
   valid_rows_ = std::min(valid_rows_, static_cast<int>(r));
   if (has_poly_ && poly_k_ >= step - 1) has_poly_ = false;
 }

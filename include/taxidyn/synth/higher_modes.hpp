@@ -128,6 +128,9 @@ class HigherModes : public timehist::AttachmentInput {
   // response (kept while its start state is the same) plus the inputs' convolution with
   // the attachments' response to a unit input.
   void convolve();
+  // samples_' columns the pass needs: every projection for the polynomial, w and ẇ for
+  // the cubic (each row's first 2·ng).
+  int usedColumns() const { return order_ >= 2 ? nproj_ * ng_ : 2 * ng_; }
   // Causal inputs: samples_' rows valid_rows_ … upto from known_ and the extrapolation.
   void ensureRows(int upto);
   // known_'s rows r ≥ from plus the inputs i of [i0, i1) at sample row s ≥ 1 (u_'s row
