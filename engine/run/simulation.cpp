@@ -734,12 +734,13 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
     // error, ~first_pass_tolerance, is far below its held input's, ~1e-2 of static) and
     // cannot end the window. The second pass, whose steps the later ones replay, and
     // every later one take the tolerance in use.
-    const bool loose = pass == 1 && pass < most && c.last_passes > 1 && a_.first_pass_tolerance > a_.tolerance;
+    const bool leading = pass == 1 && pass < most && c.last_passes > 1;
+    const bool loose = leading && a_.first_pass_tolerance > a_.tolerance;
     th_.setTolerance(loose ? a_.first_pass_tolerance : a_.tolerance);
     // That pass is causal where the higher modes can follow: they see each sample's strut
     // forces as the pass makes them, the later samples' extrapolated, instead of the
     // last window's held (its own forces in place of a guess for all but the step ahead).
-    const bool causal = pass == 1 && pass < most && c.last_passes > 1 && causal_first_;
+    const bool causal = leading && causal_first_;
     hi_->setBetween(cheap ? synth::BetweenSamples::Hermite : synth::BetweenSamples::Exact);
     hi_->setWindow(c.hi, hu_);
     if (causal) hi_->follow(fs0_.data(), ng);
@@ -751,7 +752,7 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
     }
     std::swap(hu_, hu_last_);
     strutInputs(gear, hu_);
-    before = pass == 1 || mixed == 0 ? std::numeric_limits<double>::infinity() : change;
+    before = pass == 1 ? std::numeric_limits<double>::infinity() : change;  // a causal one's: ∞
     change = 0.0;
     for (int i = 0; i < rows; ++i) {
       for (int g = 0; g < ng; ++g) change = std::max(change, std::abs(hu_.data(i, g) - hu_last_.data(i, g)) / scale_[g]);
