@@ -269,6 +269,7 @@ void writeCheckpoint(const std::string& path, const Checkpoint& cp) {
   w.put<std::int64_t>(cs.hi.step);
   w.matrix(cs.hi.x);
   w.matrix(cs.hi.u);
+  w.matrix(cs.u_before);
   putTimeHistory(w, cs.shadow);
   putValues(w, cs.decoupling);
   w.put(cs.failed_at);
@@ -369,6 +370,7 @@ Checkpoint readCheckpoint(const std::string& path, std::uint64_t expected_hash) 
   cs.hi.step = r.get<std::int64_t>();
   cs.hi.x = r.matrix();
   cs.hi.u = r.matrix();
+  cs.u_before = r.matrix();
   cs.shadow = getTimeHistory(r);
   cs.decoupling = getValues(r, payload.size());
   cs.failed_at = r.get<double>();

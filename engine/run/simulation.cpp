@@ -604,6 +604,8 @@ void Simulation::checkState(const SimulationState& st, const std::string& file) 
                   st.th.step <= n_samples_ && (st.th.step % out_.capacity() == 0 || finished(st)) &&
                   st.coupling.hi.x.rows() == ref.coupling.hi.x.rows() && st.coupling.hi.x.cols() == ref.coupling.hi.x.cols() &&
                   st.coupling.hi.u.size() == ref.coupling.hi.u.size() &&
+                  st.coupling.u_before.rows() == ref.coupling.u_before.rows() &&
+                  st.coupling.u_before.cols() == ref.coupling.u_before.cols() &&
                   st.coupling.shadow.x.size() == ref.coupling.shadow.x.size() &&
                   st.coupling.shadow.x0.size() == ref.coupling.shadow.x0.size() &&
                   st.coupling.shadow.k.size() == ref.coupling.shadow.k.size() &&
@@ -615,6 +617,7 @@ void Simulation::checkState(const SimulationState& st, const std::string& file) 
 SimulationState Simulation::initialState() const {
   SimulationState st{th_.initialState(), synth_ ? synth_->initialState() : synth::SynthState{}, {}};
   if (hi_) st.coupling.hi = hi_->initialState();
+  if (iterative_) st.coupling.u_before = Eigen::MatrixXd::Zero(2, static_cast<Eigen::Index>(fs0_.size()));
   if (shadow_) {
     st.coupling.shadow = shadow_->initialState();
     st.coupling.decoupling.assign(fs0_.size(), 0.0);
@@ -691,14 +694,24 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
   CouplingState& c = st.coupling;
   const int ng = static_cast<int>(fs0_.size());
   th_start_ = st.th;
+  const int most = a_.max_iterations;
   // The first pass: the inputs held at the last window's last sample (the lift's exact).
+  // A causal one (see below) sees each sample's as it makes them, and those ahead on the
+  // parabola through the last three: from the start, the last window's (u_before). Its
+  // first samples' forces depend on their own inputs through the higher modes' response
+  // within the sample interval; held, they were its largest error (the moonshot's 16 s
+  // case: ~2e-5 of static at its second and third samples against ~3e-6 later on).
+  const bool causal_start = causal_first_ && most > 1 && c.last_passes > 1;  // its `causal`
   hu_.first_step = st.th.step;
   hu_.rows = rows;
   for (int i = 0; i < rows; ++i) {
-    for (int g = 0; g < ng; ++g) hu_.data(i, g) = c.hi.u(g);
+    const double h = i + 1.0;
+    for (int g = 0; g < ng; ++g) {
+      const double u1 = c.hi.u(g), s = u1 - c.u_before(0, g), cv = s - (c.u_before(0, g) - c.u_before(1, g));
+      hu_.data(i, g) = causal_start ? u1 + s * h + cv * (h * (h + 1.0) / 2.0) : u1;
+    }
     if (lift_.enabled()) hu_.data(i, ng) = lift_.force(motion_.speed(hu_.time(i))) - lift0_;
   }
-  const int most = a_.max_iterations;
   double change = 0.0, before = 0.0;  // the last pass's change and the one before's
   bool exact = !cheap_passes_;
   int pass = 0, mixed = 0;  // passes so far, and those the mix has seen
@@ -740,12 +753,17 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
     // That pass is causal where the higher modes can follow: they see each sample's strut
     // forces as the pass makes them, the later samples' extrapolated, instead of the
     // last window's held (its own forces in place of a guess for all but the step ahead).
-    const bool causal = leading && causal_first_;
+    const bool causal = leading && causal_first_;  // causal_start's
     hi_->setBetween(cheap ? synth::BetweenSamples::Hermite : synth::BetweenSamples::Exact);
     hi_->setWindow(c.hi, hu_);
     if (causal) hi_->follow(fs0_.data(), ng);
     th_.setCausal(causal);
-    th_.process(st.th, rows, modal, gear, sel);
+    // A pass that cannot end the window (cheap or causal) records the strut forces alone:
+    // its modal rows and other gear quantities are the last pass's to write (with the
+    // summary's extremes at every sample, the full rows' right-hand side was a fifth of
+    // the pass's).
+    const bool leads = (cheap || causal) && hi_->modes() > 0;
+    th_.process(st.th, rows, modal, gear, leads ? timehist::RowSelection::strutForcesOnly(sel.strut) : sel);
     if (causal) {
       hi_->follow(nullptr, 0);
       th_.setCausal(false);
@@ -791,6 +809,16 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
       break;
     }
   }
+  // The inputs at the two samples before the window's last, for the next one's start
+  // (a short window's reach back into the last one's).
+  for (int g = 0; g < ng; ++g) {
+    auto back = [&](int j) {  // j ≥ 1 samples before the window's last
+      return j < rows ? hu_.data(rows - 1 - j, g) : j == rows ? c.hi.u(g) : c.u_before(j - rows - 1, g);
+    };
+    const double b1 = back(1), b2 = back(2);
+    c.u_before(0, g) = b1;
+    c.u_before(1, g) = b2;
+  }
   // The higher modes go on with the strut forces of the last pass (the synthesis's).
   hi_->setBetween(synth::BetweenSamples::Exact);
   hi_->setWindow(c.hi, hu_);
@@ -809,7 +837,7 @@ void Simulation::firstCorrection(SimulationState& st, int rows, timehist::RowSel
   strutInputs(gear_, hu_);
   hi_->setWindow(c.hi, hu_);
   try {
-    shadow_->process(c.shadow, rows, modal_s_, gear_s_, {sel.strut << 30, sel.strut});
+    shadow_->process(c.shadow, rows, modal_s_, gear_s_, timehist::RowSelection::strutForcesOnly(sel.strut));
   } catch (const NumericalError& e) {
     shadow_->clearEvents();
     c.failed_at = e.time();

@@ -124,6 +124,7 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
   }
   u_.setZero(window + 2, participation.cols());
   follow_off_.reserve(static_cast<size_t>(participation.cols()));  // follow() does not allocate
+  curv_.reserve(static_cast<size_t>(participation.cols()));
   cur_x_.setZero(2, m_);
   exact_capable_ = between == BetweenSamples::Exact;
   const int ni = static_cast<int>(participation.cols());
@@ -211,12 +212,14 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
     // The causal inputs' step and ramp responses (follow()).
     step_ = impulse_;
     ramp_ = impulse_;
+    quad_ = impulse_;
     for (int i = 0; i < ni; ++i) {
       for (int j = 0; j < window + 3; ++j) {
         const int row = i * (window + 3) + j;
         if (j == 0) continue;  // step(0) = ramp(0) = impulse(0)
         step_.row(row) += step_.row(row - 1);
         ramp_.row(row) = ramp_.row(row - 1) + step_.row(row);
+        quad_.row(row) = quad_.row(row - 1) + ramp_.row(row);
       }
     }
     known_.setZero(window + 3, nproj_ * ng_);
@@ -302,7 +305,12 @@ void HigherModes::convolve() {
   for (int r = 0; r <= last; ++r)
     for (int k = 0; k < used; ++k) out(r, k) = free_(r, k);
   for (int s = 1; s <= last; ++s) addResponse(out, s, follow_n_, ni, used);
-  if (follow_n_ > 0) known_k_ = valid_rows_ = 0;
+  if (follow_n_ > 0) {
+    // Before anything is told, the inputs ahead are the parabola through the window's
+    // first three (its start's and the two after as set): the window's, if it is one.
+    known_k_ = valid_rows_ = 0;
+    for (int g = 0; g < follow_n_; ++g) curv_[static_cast<size_t>(g)] = u_(2, g) - 2.0 * u_(1, g) + u_(0, g);
+  }
 }
 
 void HigherModes::addResponse(stream::RowMatrix& out, int s, int i0, int i1, int used) {
@@ -327,10 +335,11 @@ void HigherModes::addResponse(stream::RowMatrix& out, int s, int i0, int i1, int
 }
 
 void HigherModes::ensureRows(int upto) {
-  // Row r past the last sample told (k): known_ plus each followed input's line from k,
-  // u_k + slope·(s − k) at the samples s > k: its step and ramp responses r − k − 1
-  // samples on. The row after the window's extrapolated one holds it (u_'s rows end
-  // there): that row, the last, has its own input's lag-0 share one slope less.
+  // Row r past the last sample told (k): known_ plus each followed input's parabola from
+  // k, u_k + s·h + c·h(h + 1)/2 at the samples k + h (s, c: its first and second
+  // differences at k): its step, ramp and quad responses r − k − 1 samples on. The row
+  // after the window's extrapolated one holds it (u_'s rows end there): that row, the
+  // last, has its own input's lag-0 share times the parabola's last rise (s + c·h) less.
   const int ni = static_cast<int>(u_.cols()), used = usedColumns();
   const int lags = static_cast<int>(impulse_.rows()) / ni, k = known_k_, last = rows_in_ + 2;
   for (int r = valid_rows_; r <= upto; ++r) {
@@ -339,13 +348,17 @@ void HigherModes::ensureRows(int upto) {
     for (int l = 0; l < used; ++l) out[l] = kn[l];
     if (r <= k) continue;
     for (int g = 0; g < follow_n_; ++g) {
+      // u_'s next row is the parabola's first step ahead: s + c.
       const double uk = u_(k, g), slope = u_(std::min(k + 1, rows_in_ + 1), g) - uk;
       const double* st = &step_(static_cast<Eigen::Index>(g) * lags + (r - k - 1), 0);
       const double* rp = &ramp_(static_cast<Eigen::Index>(g) * lags + (r - k - 1), 0);
-      for (int l = 0; l < used; ++l) out[l] += st[l] * uk + rp[l] * slope;
+      const double* qd = &quad_(static_cast<Eigen::Index>(g) * lags + (r - k - 1), 0);
+      const double c = curv_[static_cast<size_t>(g)], sl = slope - c;
+      for (int l = 0; l < used; ++l) out[l] += st[l] * uk + rp[l] * sl + qd[l] * c;
       if (r == last) {
         const double* h0 = &impulse_(static_cast<Eigen::Index>(g) * lags, 0);
-        for (int l = 0; l < used; ++l) out[l] -= h0[l] * slope;
+        const double d = sl + c * static_cast<double>(last - k);
+        for (int l = 0; l < used; ++l) out[l] -= h0[l] * d;
       }
     }
   }
@@ -356,6 +369,7 @@ void HigherModes::follow(const double* offsets, int n) {
   if (n > 0 && !canFollow()) throw std::logic_error("HigherModes::follow: built Hermite or for long windows");
   if (n > static_cast<int>(u_.cols())) throw std::invalid_argument("HigherModes::follow: more inputs than it has");
   follow_off_.assign(offsets, offsets + n);
+  curv_.assign(static_cast<size_t>(n), 0.0);
   follow_n_ = n;
   ready_ = has_poly_ = false;
 }
@@ -364,13 +378,20 @@ void HigherModes::sampled(long step, const double* strut_force) {
   if (follow_n_ == 0) return;
   const long r = step - (n0_ - 1);
   if (r < 1 || r > rows_in_) return;
+  if (!ready_) prepare();  // before u_ changes: known_ is made from it
+  // The samples after it on the parabola through it and the two before (the line through
+  // it and the one before if that is the window's start: u_'s row 0).
   for (int g = 0; g < follow_n_; ++g) {
     const double v = strut_force[g] - follow_off_[static_cast<size_t>(g)], slope = v - u_(r - 1, g);
+    const double c = r >= 2 ? slope - (u_(r - 1, g) - u_(r - 2, g)) : 0.0;  // the second difference
+    curv_[static_cast<size_t>(g)] = c;
     u_(r, g) = v;
-    for (long q = r + 1; q <= rows_in_ + 1; ++q) u_(q, g) = v + slope * static_cast<double>(q - r);
+    for (long q = r + 1; q <= rows_in_ + 1; ++q) {
+      const double h = static_cast<double>(q - r);
+      u_(q, g) = v + slope * h + c * (h * (h + 1.0) / 2.0);
+    }
   }
   // Its response into known_.
-  if (!ready_) prepare();
   addResponse(known_, static_cast<int>(r), 0, follow_n_, usedColumns());
   known_k_ = static_cast<int>(r);
   valid_rows_ = std::min(valid_rows_, static_cast<int>(r));

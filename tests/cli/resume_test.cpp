@@ -236,8 +236,9 @@ TEST(Survive, ResumeRefusesACheckpointOfAnotherConfigOrADamagedOne) {
 }
 
 TEST(Survive, ResumeRefusesACheckpointOfTheFormerFormatVersion) {
-  // Version 7 had no pass count of the iterative hybrid's last iteration window (which
-  // decides its next first pass); version 6 no fatigue counters (output.rainflow,
+  // Version 8 had no inputs of the iterative hybrid's before the last window's last
+  // sample (from which its next causal first pass extrapolates); version 7 no pass count
+  // of its last iteration window (which decides its next first pass); version 6 no fatigue counters (output.rainflow,
   // output.psd, output.crossings); version 5 no coupling state (the iterative hybrid's higher modes, the hybrid's
   // decoupling estimate): their runs could not be continued. The version is the 4 bytes after the 8 of the magic; the
   // payload's hash does not cover it.
@@ -249,15 +250,15 @@ TEST(Survive, ResumeRefusesACheckpointOfTheFormerFormatVersion) {
             143);
   std::string bytes = slurp(ck);
   ASSERT_GT(bytes.size(), 12u);
-  const std::uint32_t v8 = 8, v7 = 7;
-  ASSERT_EQ(std::memcmp(bytes.data() + 8, &v8, 4), 0) << "version 8 written";
-  std::memcpy(bytes.data() + 8, &v7, 4);
+  const std::uint32_t v9 = 9, v8 = 8;
+  ASSERT_EQ(std::memcmp(bytes.data() + 8, &v9, 4), 0) << "version 9 written";
+  std::memcpy(bytes.data() + 8, &v8, 4);
   std::ofstream(d / "v3", std::ios::binary) << bytes;
   EXPECT_EQ(run(longRun(d / "a.csv", {"--set", "motion.duration=600", "--summary", (d / "a.json").string(), "--resume",
                                        (d / "v3").string()}),
                 d),
             2);
-  EXPECT_NE(slurp(d / "stderr").find("checkpoint format version 7; expected version 8"), std::string::npos)
+  EXPECT_NE(slurp(d / "stderr").find("checkpoint format version 8; expected version 9"), std::string::npos)
       << slurp(d / "stderr");
 }
 

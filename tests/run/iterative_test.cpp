@@ -408,8 +408,9 @@ TEST(Iterative, ItsKeysAreRefusedWithOtherMethods) {
 
 TEST(Iterative, ACausalFirstPassReachesTheSameFixedPointInFewerPasses) {
   // analysis.causal_first_pass (default true): each window's first pass sees the higher
-  // modes driven by its own strut forces as it makes them (the samples ahead on the line
-  // through the last two) instead of the last window's, held. The same fixed point: the
+  // modes driven by its own strut forces as it makes them (the samples ahead on the
+  // parabola through the last three, from the last window's at its start) instead of the
+  // last window's, held. The same fixed point: the
   // strut forces within the tolerance of the held first pass's; fewer passes.
   const double tol = 1e-7;
   const std::vector<std::string> common{"analysis.tolerance=1e-11", "analysis.iteration_tolerance=1e-7"};

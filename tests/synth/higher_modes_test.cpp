@@ -456,12 +456,14 @@ TEST(HigherModes, ThePolynomialsDegreeIsTheLeastItsErrorBoundAllows) {
   }
 }
 
-TEST(HigherModes, FollowingTheStrutForcesAsTheyAreToldIsTheResponseToTheInputsSoFarAndTheirLine) {
-  // A causal pass (follow()): the window set with its inputs held at the start's, then
-  // told each sample's strut forces (less the offsets) in time order. After sample k is
-  // told, the response up to it is that to the true inputs, and after it that to the
-  // line through samples k − 1 and k: each the same, to round-off, as a window set with
-  // those inputs whole (polynomial and cubic between samples).
+TEST(HigherModes, FollowingTheStrutForcesAsTheyAreToldIsTheResponseToTheInputsSoFarAndTheirParabola) {
+  // A causal pass (follow()): the window set with its inputs on a parabola from the
+  // start's (at rest), then told each sample's strut forces (less the offsets) in time
+  // order. Before anything is told, the response is that to the window as set; after
+  // sample k is told, that to the true inputs up to it and after it to the parabola
+  // through samples k − 2, k − 1 and k (the start's input counted, the line through it
+  // and sample 0 after that one): each the same, to round-off, as a window set with those
+  // inputs whole (polynomial and cubic between samples).
   const Modes3Nyquist s;
   const double off[2] = {120.0, -80.0};
   const stream::Chunk u = inputs(0, 40);
@@ -471,34 +473,44 @@ TEST(HigherModes, FollowingTheStrutForcesAsTheyAreToldIsTheResponseToTheInputsSo
     ASSERT_TRUE(hm.canFollow());
     hm.setBetween(between);
     ref.setBetween(between);
-    stream::Chunk held = u;
-    for (int i = 0; i < u.rows; ++i) held.data.row(i).setZero();  // the start's input (at rest)
-    hm.setWindow(hm.initialState(), held);
+    stream::Chunk start = u;
+    for (int i = 0; i < u.rows; ++i) {
+      const double h = i + 1.0;  // samples after the start's
+      start.data(i, 0) = 3.0 * h - 0.25 * h * (h + 1.0) / 2.0;
+      start.data(i, 1) = -2.0 * h + 0.5 * h * (h + 1.0) / 2.0;
+    }
+    hm.setWindow(hm.initialState(), start);
+    ref.setWindow(ref.initialState(), start);
     hm.follow(off, 2);
     double worst = 0.0, scale = 0.0;
-    double w[2], wd[2];
-    hm.at(0.5 * kDt, w, wd);  // evaluated before anything is told
+    auto compare = [&](double t) {
+      double a[2], ad[2], b[2], bd[2];
+      hm.at(t, a, ad);
+      ref.at(t, b, bd);
+      for (int g = 0; g < 2; ++g) {
+        scale = std::max({scale, std::abs(b[g]), std::abs(bd[g]) * kDt});
+        worst = std::max({worst, std::abs(a[g] - b[g]), std::abs(ad[g] - bd[g]) * kDt});
+      }
+    };
+    for (double t : {0.5 * kDt, 7.25 * kDt, 30.0 * kDt}) compare(t);  // before anything is told
     for (int k = 0; k < u.rows; ++k) {
       const double f[2] = {u.data(k, 0) + off[0], u.data(k, 1) + off[1]};
       hm.sampled(k, f);
-      if (k % 7 != 3) continue;
-      // The inputs as hm sees them now: the true ones to k, then their line.
+      if (k % 7 != 3 && k != 0 && k != 1) continue;
+      // The inputs as hm sees them now: the true ones to k, then their parabola.
       stream::Chunk seen = u;
-      for (int i = k + 1; i < u.rows; ++i)
-        for (int g = 0; g < 2; ++g) {
-          const double prev = k > 0 ? u.data(k - 1, g) : 0.0;
-          seen.data(i, g) = u.data(k, g) + (u.data(k, g) - prev) * (i - k);
+      for (int g = 0; g < 2; ++g) {
+        auto told = [&](int i) { return i >= 0 ? u.data(i, g) : 0.0; };
+        const double d1 = told(k) - told(k - 1), d2 = k >= 1 ? d1 - (told(k - 1) - told(k - 2)) : 0.0;
+        for (int i = k + 1; i < u.rows; ++i) {
+          const double h = i - k;
+          seen.data(i, g) = told(k) + d1 * h + d2 * h * (h + 1.0) / 2.0;
         }
+      }
       ref.setWindow(ref.initialState(), seen);
       for (double t : {(k - 0.6) * kDt, k * kDt, (k + 0.3) * kDt, (k + 2.7) * kDt, (k + 5.5) * kDt}) {
         if (t < 0 || t > u.rows * kDt) continue;  // the window and the next one's first sample
-        double a[2], ad[2], b[2], bd[2];
-        hm.at(t, a, ad);
-        ref.at(t, b, bd);
-        for (int g = 0; g < 2; ++g) {
-          scale = std::max({scale, std::abs(b[g]), std::abs(bd[g]) * kDt});
-          worst = std::max({worst, std::abs(a[g] - b[g]), std::abs(ad[g] - bd[g]) * kDt});
-        }
+        compare(t);
       }
     }
     hm.follow(nullptr, 0);

@@ -15,8 +15,9 @@ namespace taxidyn::run {
 // 2: the summary's event counts. 3: its ride statistics and tire-force extremes.
 // 4: its correlated rows (every channel and gear position at each channel's extremes).
 // 5: the time history's counters. 6: the coupling with the higher modes (iterative
-// hybrid; the hybrid's decoupling estimate).
-inline constexpr std::uint32_t kCheckpointVersion = 8;
+// hybrid; the hybrid's decoupling estimate). 9: the iterative hybrid's inputs at the two
+// samples before the last one (CouplingState::u_before).
+inline constexpr std::uint32_t kCheckpointVersion = 9;
 
 struct Checkpoint {
   std::uint64_t config_hash = 0;             // of the config text and its overrides

@@ -112,6 +112,9 @@ struct CouplingState {
   double failed_at = -1;              // hybrid: the shadow's time history failed here [time]
   long windows = 0, iterations = 0, most_iterations = 0, unconverged = 0;  // iterative
   long last_passes = 0;  // iterative: the passes of the last iteration window
+  // Iterative: each gear's input (strut-force increment) at samples n0 − 2 and n0 − 3
+  // (rows 0 and 1; hi.u is n0 − 1's), from which a causal first pass extrapolates.
+  Eigen::MatrixXd u_before;
 };
 
 // Every stage's state at a window boundary: a copy is a checkpoint.

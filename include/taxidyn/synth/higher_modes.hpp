@@ -93,9 +93,11 @@ class HigherModes : public timehist::AttachmentInput {
 
   // Causal inputs (built Exact for windows of at most kConvolveUpTo samples: canFollow()):
   // from the next sampled() on, until follow(nullptr, 0), inputs g < n at each sample the
-  // time history tells are its strut forces less offsets[g], and those after it the line
-  // through it and the sample before; the window's response follows them (its samples
-  // recomputed from the first changed one as they are next asked for).
+  // time history tells are its strut forces less offsets[g], and those after it on the
+  // parabola through it and the two samples before (the line through it and the window's
+  // start after the first; before it, the parabola through the start and the two samples
+  // set after it); the window's response follows them (its samples recomputed from the
+  // first changed one as they are next asked for).
   bool canFollow() const { return impulse_.rows() > 0; }
   void follow(const double* offsets, int n);
 
@@ -214,13 +216,15 @@ class HigherModes : public timehist::AttachmentInput {
   // leading rows of samples_ that are up to date with u_.
   std::vector<double> follow_off_;
   int follow_n_ = 0, valid_rows_ = 0;
-  // Causal inputs: step_ and ramp_ (impulse_'s layout) the response j samples after a
-  // unit input held from a sample on, and after one growing by one a sample from it
-  // (Σ_{l≤j} impulse(l), Σ_{l≤j} step(l)); known_ (samples_' layout): the free response
+  // Causal inputs: step_, ramp_ and quad_ (impulse_'s layout) the response j samples
+  // after a unit input held from a sample on, after one growing by one a sample from it,
+  // and after one of the triangular numbers 1, 3, 6, … (Σ_{l≤j} impulse(l), Σ_{l≤j}
+  // step(l), Σ_{l≤j} ramp(l)); known_ (samples_' layout): the free response
   // plus the inputs' response up to the last sample told (known_k_, a row), those not
   // followed throughout.
-  stream::RowMatrix step_, ramp_, known_;
+  stream::RowMatrix step_, ramp_, quad_, known_;
   int known_k_ = 0;
+  std::vector<double> curv_;  // per followed input: its parabola's second difference
 };
 
 }  // namespace taxidyn::synth

@@ -4,6 +4,7 @@
 // sample step; either way no step straddles a runway breakpoint or a kink of the motion
 // or lift, so each scheme keeps its order (docs/model.md, the kink rule).
 #include <Eigen/Dense>
+#include <limits>
 #include <vector>
 
 #include "taxidyn/common/modal_equation.hpp"
@@ -75,6 +76,11 @@ struct IntegratorParams {
 struct RowSelection {
   int full = 1;
   int strut = 1;
+  // The strut forces of every strut-th row and nothing else (but at the run's first
+  // sample, and every ~2^31 samples on): a pass whose other columns are not kept.
+  static RowSelection strutForcesOnly(int strut) {
+    return {strut * (std::numeric_limits<int>::max() / strut), strut};
+  }
 };
 
 // One accepted step of the adaptive scheme: [t0, t0 + h] and the length it proposed for
