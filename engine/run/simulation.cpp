@@ -32,6 +32,12 @@ namespace {
 constexpr double kCheapUntil = 30.0;
 // ... and see them through the Hermite interpolant before, with this many exact modes or more.
 constexpr int kCheapFrom = 24;
+// A causal first pass whose strut forces moved from its start (the parabola through the
+// last window's last three) by at most this times the tolerance makes the second pass
+// exact: such a window often ends there (on the moonshot's 53 s case 75 % of them, a
+// pass each; 19 % of its windows are so quiet). The 8 quick cases: 3.43 → 3.36 passes a
+// window, ~1 % less time (300×: 3.38; 3000×: 3.34 passes, the time as at 0).
+constexpr double kQuietLead = 1000.0;
 // The first pass's default tolerance against the one in use (analysis.first_pass_tolerance):
 // on the moonshot's quick sweep 10× saves 5 %, 100× 6 %, 1000× 7 % of the time, the
 // passes the same; 100× leaves its integration error ~1e-4 of its input's.
@@ -715,6 +721,7 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
   double change = 0.0, before = 0.0;  // the last pass's change and the one before's
   bool exact = !cheap_passes_;
   int pass = 0, mixed = 0;  // passes so far, and those the mix has seen
+  bool quiet = false;       // a causal first pass that moved little from its start
   for (;;) {
     ++pass;
     if (pass > 1) st.th = th_start_;
@@ -735,13 +742,15 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
     // by < 1e-5 of static on the 1202-mode beam), the later ones exactly. Exact from the
     // pass after a change of at most kCheapUntil × the tolerance, or one that did not
     // halve the change before it; the first pass is exact after a window that took one
-    // (a quiet stretch: it is the last one again) and at the start; the last allowed
-    // pass is exact. A window ends on an exact pass only. Where the exact modes are few
-    // (fewer than kCheapFrom), their evaluation costs less than the half pass more that
-    // this takes on average, and every pass is exact.
+    // (a quiet stretch: it is the last one again) and at the start, the second after a
+    // causal first one that moved little (kQuietLead); the last allowed pass is exact.
+    // A window ends on an exact pass only. Where the exact modes are few (fewer than
+    // kCheapFrom), their evaluation costs less than the half pass more that this takes
+    // on average, and every pass is exact.
     const bool cheap = !exact && pass < most &&
                        (pass == 1 ? c.last_passes > 1
-                                  : change > kCheapUntil * a_.iteration_tolerance && change <= 0.5 * before);
+                                  : !(pass == 2 && quiet) && change > kCheapUntil * a_.iteration_tolerance &&
+                                        change <= 0.5 * before);
     exact = !cheap;
     // The first pass after a window of more than one takes looser steps (its integration
     // error, ~first_pass_tolerance, is far below its held input's, ~1e-2 of static) and
@@ -778,6 +787,7 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
     // A causal pass's input is its own output, but for the step ahead: no residual. The
     // next pass takes its forces as they are and is the first the mix sees.
     if (causal) {
+      quiet = change <= kQuietLead * a_.iteration_tolerance;
       change = std::numeric_limits<double>::infinity();
       continue;
     }
