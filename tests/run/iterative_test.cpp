@@ -122,7 +122,7 @@ TEST(Iterative, WindowLengthChangesNothingBeyondTheIterationTolerance) {
   // The window's start state is exact, so the window only decides where the passes stop:
   // the strut forces agree to the tolerance (relative to the static strut force). Two
   // windows: the synthesis's (analysis.window) and the iteration's (iteration_window, at
-  // most the other; default 128), which the passes converge in one by one. The adaptive
+  // most the other; default 24), which the passes converge in one by one. The adaptive
   // integrator's steps end with each iteration window: its tolerance tightened to keep
   // its own share below that.
   const double tol = 1e-7;

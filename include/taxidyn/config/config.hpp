@@ -56,11 +56,13 @@ struct AnalysisParams {
   double iteration_tolerance = 1e-6;
   int max_iterations = 30;   // iterations per window before the run stops (or warns) [-]
   // Samples per iteration window (the passes converge window by window; at most the
-  // synthesis window, which it is cut into) [-]. 32: the shorter the span, the fewer
-  // passes (its held first input is off by less), the longer, the less each window's
-  // start costs (a step cut at its end, a fresh first stage); 24–32 is the fastest on
-  // the moonshot's 1202-mode beam (−9 % against 128) and on ISO 8608 class C (−15 %).
-  int iteration_window = 32;
+  // synthesis window, which it is cut into) [-]. 24: the shorter the span, the fewer
+  // passes (its first input is off by less), the longer, the less each window's start
+  // costs (a step cut at its end, a fresh first stage); 16–24 is the fastest on the
+  // moonshot's 1202-mode beam (its quick sweep: 3.36 → 3.26 passes a window and −2.4 %
+  // against 32, 16 the same time; 32 was −9 % against 128) and on ISO 8608 class C
+  // (2.62 → 2.48 passes, −2.5 % against 32).
+  int iteration_window = 24;
   // Passes whose inputs and strut forces Anderson's acceleration mixes into the next
   // pass's input (0: each pass takes the last one's strut forces) [-].
   int anderson_depth = 5;
