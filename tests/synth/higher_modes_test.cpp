@@ -38,6 +38,18 @@ stream::Chunk inputs(long first, int n) {
   return u;
 }
 
+// Two evaluations of the attachments' motion at t, a's against b's: the largest difference
+// so far into `worst` and the largest value into `scale` (rates times dt, displacements).
+void accumulateDifference(synth::HigherModes& a, synth::HigherModes& b, double t, double& worst, double& scale) {
+  double w[2], wd[2], v[2], vd[2];
+  a.at(t, w, wd);
+  b.at(t, v, vd);
+  for (int g = 0; g < 2; ++g) {
+    scale = std::max({scale, std::abs(v[g]), std::abs(vd[g]) * kDt});
+    worst = std::max({worst, std::abs(w[g] - v[g]), std::abs(wd[g] - vd[g]) * kDt});
+  }
+}
+
 // The attachments' motion at t by RK4 with 2000 substeps per interval from sample −1 at rest,
 // the modal forces held linearly between the samples of u (sample k at row k − first).
 void reference(const Modes3& s, const stream::Chunk& u, double t, double* w, double* wd) {
@@ -258,14 +270,7 @@ TEST(HigherModes, BuiltExactItsHermiteSamplesAreTheInputsConvolutionsAsTheRecurr
     rec.setWindow(st, u);
     double scale = 0.0, diff = 0.0;
     for (int i = 0; i < (u.rows + 1) * 4; ++i) {
-      const double t = static_cast<double>(u.first_step) * kDt + i * kDt / 4;
-      double a[2], ad[2], b[2], bd[2];
-      conv.at(t, a, ad);
-      rec.at(t, b, bd);
-      for (int g = 0; g < 2; ++g) {
-        scale = std::max({scale, std::abs(b[g]), std::abs(bd[g]) * kDt});
-        diff = std::max({diff, std::abs(a[g] - b[g]), std::abs(ad[g] - bd[g]) * kDt});
-      }
+      accumulateDifference(conv, rec, static_cast<double>(u.first_step) * kDt + i * kDt / 4, diff, scale);
     }
     ASSERT_GT(scale, 0.0);
     worst = std::max(worst, diff / scale);
@@ -483,15 +488,7 @@ TEST(HigherModes, FollowingTheStrutForcesAsTheyAreToldIsTheResponseToTheInputsSo
     ref.setWindow(ref.initialState(), start);
     hm.follow(off, 2);
     double worst = 0.0, scale = 0.0;
-    auto compare = [&](double t) {
-      double a[2], ad[2], b[2], bd[2];
-      hm.at(t, a, ad);
-      ref.at(t, b, bd);
-      for (int g = 0; g < 2; ++g) {
-        scale = std::max({scale, std::abs(b[g]), std::abs(bd[g]) * kDt});
-        worst = std::max({worst, std::abs(a[g] - b[g]), std::abs(ad[g] - bd[g]) * kDt});
-      }
-    };
+    auto compare = [&](double t) { accumulateDifference(hm, ref, t, worst, scale); };
     for (double t : {0.5 * kDt, 7.25 * kDt, 30.0 * kDt}) compare(t);  // before anything is told
     for (int k = 0; k < u.rows; ++k) {
       const double f[2] = {u.data(k, 0) + off[0], u.data(k, 1) + off[1]};
