@@ -34,10 +34,12 @@ constexpr double kCheapUntil = 30.0;
 constexpr int kCheapFrom = 24;
 // A causal first pass whose strut forces moved from its start (the parabola through the
 // last window's last three) by at most this times the tolerance makes the second pass
-// exact: such a window often ends there (on the moonshot's 53 s case 75 % of them, a
-// pass each; 19 % of its windows are so quiet). The 8 quick cases: 3.43 → 3.36 passes a
-// window, ~1 % less time (300×: 3.38; 3000×: 3.34 passes, the time as at 0).
-constexpr double kQuietLead = 1000.0;
+// exact: such a window often ends there. The 8 quick moonshot cases: at 1000×, 3.43 →
+// 3.36 passes a window and ~1 % less time (on the 53 s case 19 % of the windows so quiet,
+// 75 % of those ending there); since each sample's forces are made again with their own
+// inputs told (TimeHistory::tellCausal), 10 000×: 2.97 → 2.81 passes, 2 % less time
+// (3000×: 2.89; 30 000×: 2.75 passes, 1 % less; the second pass always exact: 2.72, 1 %).
+constexpr double kQuietLead = 10000.0;
 // The first pass's default tolerance against the one in use (analysis.first_pass_tolerance):
 // on the moonshot's quick sweep 10× saves 5 %, 100× 6 %, 1000× 7 % of the time, the
 // passes the same; 100× leaves its integration error ~1e-4 of its input's.

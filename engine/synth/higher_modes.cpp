@@ -125,6 +125,7 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
   u_.setZero(window + 2, participation.cols());
   follow_off_.reserve(static_cast<size_t>(participation.cols()));  // follow() does not allocate
   curv_.reserve(static_cast<size_t>(participation.cols()));
+  told_.assign(static_cast<size_t>(participation.cols()), 0.0);
   cur_x_.setZero(2, m_);
   exact_capable_ = between == BetweenSamples::Exact;
   const int ni = static_cast<int>(participation.cols());
@@ -313,10 +314,10 @@ void HigherModes::convolve() {
   }
 }
 
-void HigherModes::addResponse(stream::RowMatrix& out, int s, int i0, int i1, int used) {
+void HigherModes::addResponse(stream::RowMatrix& out, int s, int i0, int i1, int used, const double* u) {
   const int nc = nproj_ * ng_, last = rows_in_ + 2;
   const int lags = static_cast<int>(impulse_.rows()) / static_cast<int>(u_.cols());
-  const double* u = &u_(std::min(s, rows_in_ + 1), 0);
+  if (!u) u = &u_(std::min(s, rows_in_ + 1), 0);
   for (int i = i0; i < i1; ++i) {
     const double ui = u[i];
     const double* h = &impulse_(static_cast<Eigen::Index>(i) * lags, 0);
@@ -379,12 +380,14 @@ void HigherModes::sampled(long step, const double* strut_force) {
   const long r = step - (n0_ - 1);
   if (r < 1 || r > rows_in_) return;
   if (!ready_) prepare();  // before u_ changes: known_ is made from it
+  const bool again = r == known_k_;  // the last sample told, told again: its change
   // The samples after it on the parabola through it and the two before (the line through
   // it and the one before if that is the window's start: u_'s row 0).
   for (int g = 0; g < follow_n_; ++g) {
     const double v = strut_force[g] - follow_off_[static_cast<size_t>(g)], slope = v - u_(r - 1, g);
     const double c = r >= 2 ? slope - (u_(r - 1, g) - u_(r - 2, g)) : 0.0;  // the second difference
     curv_[static_cast<size_t>(g)] = c;
+    told_[static_cast<size_t>(g)] = again ? v - u_(r, g) : v;
     u_(r, g) = v;
     for (long q = r + 1; q <= rows_in_ + 1; ++q) {
       const double h = static_cast<double>(q - r);
@@ -392,7 +395,7 @@ void HigherModes::sampled(long step, const double* strut_force) {
     }
   }
   // Its response into known_.
-  addResponse(known_, static_cast<int>(r), 0, follow_n_, usedColumns());
+  addResponse(known_, static_cast<int>(r), 0, follow_n_, usedColumns(), told_.data());
   known_k_ = static_cast<int>(r);
   valid_rows_ = std::min(valid_rows_, static_cast<int>(r));
   if (has_poly_ && poly_k_ >= step - 1) has_poly_ = false;

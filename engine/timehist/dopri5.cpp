@@ -259,6 +259,37 @@ void TimeHistory::dopriStep(TimeHistoryState& st) {
   }
 }
 
+void TimeHistory::tellCausal(int k, long step) {
+  // Batch sample k's strut forces to the input; then once more, made with the attachments'
+  // motion as it is with them told: that motion at the sample depends on the sample's own
+  // input over the interval before it (the higher modes' response to its ramp, the
+  // quasi-static ones' flexibility times it and its rate), which the sample's strokes
+  // were made with extrapolated. Where the strut force's sensitivity to its own input is
+  // large (its damping and smoothed friction at a stroke rate near zero, times the
+  // quasi-static flexibility over a sample) the extrapolation's error fed back sample by
+  // sample. The strokes move by the motion's change alone (the state is the sample's).
+  const int ng = gears();
+  double* f = &bat_f_[static_cast<size_t>(k) * ng];
+  input_->sampled(step, f);
+  input_->at(bat_t_[k], again_w_.data(), again_wd_.data());
+  for (int g = 0; g < ng; ++g) {
+    const size_t e = static_cast<size_t>(k) * ng + g;
+    again_s_[g] = bat_s_[e] - (again_w_[g] - bat_w_[e]);
+    again_sd_[g] = bat_sd_[e] - (again_wd_[g] - bat_wd_[e]);
+  }
+  gear::strutForceTotals(gears_.data(), ng, again_s_.data(), again_sd_.data(), again_f_.data(), ng);
+  for (int g = 0; g < ng; ++g) {
+    if (!std::isfinite(again_f_[g])) return;  // (a stroke past the air volume's): as told
+  }
+  for (int g = 0; g < ng; ++g) {
+    const size_t e = static_cast<size_t>(k) * ng + g;
+    f[g] = again_f_[g];
+    bat_s_[e] = again_s_[g];
+    bat_sd_[e] = again_sd_[g];
+  }
+  input_->sampled(step, f);
+}
+
 void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& modal,
                                stream::Chunk& gear, RowSelection sel) {
   // The dense output's coefficients per state (r1 … r5), computed once per step for
@@ -277,7 +308,7 @@ void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& mo
     strutForces(0, count);
     for (int k = 0; k < count; ++k) {  // in time order, so the first fault is reported
       checkStrutForces(k);
-      if (causal_ && input_) input_->sampled(modal.first_step + bat_row_[k], &bat_f_[static_cast<size_t>(k) * gears()]);
+      if (causal_ && input_) tellCausal(k, modal.first_step + bat_row_[k]);
       if (bat_full_[k]) {
         xs_ = bat_x_.col(k);
         rhsWithStrutForces(k, xs_, &bat_piece_[static_cast<size_t>(k) * gears()], work_.k1, eval_.data());
@@ -312,6 +343,9 @@ void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& mo
       const int ng = gears();
       attachmentAt(tn);
       for (int g = 0; g < ng; ++g) kinematics(g, tn, xs_, bat_s_[nb * ng + g], bat_sd_[nb * ng + g]);
+      if (causal_) {
+        for (int g = 0; g < ng; ++g) bat_w_[nb * ng + g] = w_[g], bat_wd_[nb * ng + g] = wd_[g];
+      }
       bat_t_[nb] = tn;
       bat_row_[nb] = i;
       bat_full_[nb] = full;

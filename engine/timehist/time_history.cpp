@@ -65,6 +65,9 @@ TimeHistory::TimeHistory(const structure::ModalModel& modes,
   bat_full_.assign(kBatchSamples, 0);
   bat_x_.setZero(n, kBatchSamples);
   bat_piece_.assign(static_cast<size_t>(kBatchSamples) * ng, 0.0);
+  bat_w_.assign(static_cast<size_t>(kBatchSamples) * ng, 0.0);
+  bat_wd_.assign(static_cast<size_t>(kBatchSamples) * ng, 0.0);
+  for (auto* v : {&again_w_, &again_wd_, &again_s_, &again_sd_, &again_f_}) v->assign(static_cast<size_t>(ng), 0.0);
   for (std::vector<double>* v : {&bat_s_, &bat_sd_, &bat_f_}) v->assign((kBatchSamples + 1) * ng, 0.0);
   watch_a_.resize(ng);
   watch_b_.resize(ng);

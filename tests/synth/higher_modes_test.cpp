@@ -468,7 +468,8 @@ TEST(HigherModes, FollowingTheStrutForcesAsTheyAreToldIsTheResponseToTheInputsSo
   // sample k is told, that to the true inputs up to it and after it to the parabola
   // through samples k − 2, k − 1 and k (the start's input counted, the line through it
   // and sample 0 after that one): each the same, to round-off, as a window set with those
-  // inputs whole (polynomial and cubic between samples).
+  // inputs whole (polynomial and cubic between samples). Some samples are told wrong
+  // first and then again: the second telling replaces the first.
   const Modes3Nyquist s;
   const double off[2] = {120.0, -80.0};
   const stream::Chunk u = inputs(0, 40);
@@ -492,6 +493,12 @@ TEST(HigherModes, FollowingTheStrutForcesAsTheyAreToldIsTheResponseToTheInputsSo
     for (double t : {0.5 * kDt, 7.25 * kDt, 30.0 * kDt}) compare(t);  // before anything is told
     for (int k = 0; k < u.rows; ++k) {
       const double f[2] = {u.data(k, 0) + off[0], u.data(k, 1) + off[1]};
+      if (k % 5 == 2) {
+        const double wrong[2] = {f[0] + 37.0, f[1] - 11.0};
+        hm.sampled(k, wrong);
+        double w[2], wd[2];
+        hm.at((k + 0.5) * kDt, w, wd);  // its rows and polynomial made with the wrong one
+      }
       hm.sampled(k, f);
       if (k % 7 != 3 && k != 0 && k != 1) continue;
       // The inputs as hm sees them now: the true ones to k, then their parabola.

@@ -97,7 +97,8 @@ class HigherModes : public timehist::AttachmentInput {
   // parabola through it and the two samples before (the line through it and the window's
   // start after the first; before it, the parabola through the start and the two samples
   // set after it); the window's response follows them (its samples recomputed from the
-  // first changed one as they are next asked for).
+  // first changed one as they are next asked for). The last sample told may be told
+  // again: the new forces replace it.
   bool canFollow() const { return impulse_.rows() > 0; }
   void follow(const double* offsets, int n);
 
@@ -137,7 +138,7 @@ class HigherModes : public timehist::AttachmentInput {
   void ensureRows(int upto);
   // known_'s rows r ≥ from plus the inputs i of [i0, i1) at sample row s ≥ 1 (u_'s row
   // min(s, rows + 1)), through impulse_: rows r ≥ s, the columns in use.
-  void addResponse(stream::RowMatrix& out, int s, int i0, int i1, int used);
+  void addResponse(stream::RowMatrix& out, int s, int i0, int i1, int used, const double* u = nullptr);
 
   // The modes split by quasi_static_above: the dynamic ones' data, and the others'
   // static flexibility at the attachments (gears × inputs).
@@ -225,6 +226,7 @@ class HigherModes : public timehist::AttachmentInput {
   stream::RowMatrix step_, ramp_, quad_, known_;
   int known_k_ = 0;
   std::vector<double> curv_;  // per followed input: its parabola's second difference
+  std::vector<double> told_;  // scratch of sampled(): the told input, or a retold one's change
 };
 
 }  // namespace taxidyn::synth

@@ -16,7 +16,8 @@ class AttachmentInput {
   virtual void at(double t, double* w, double* wd) = 0;
   // A causal time history's sample (TimeHistory::setCausal()): the strut forces at sample
   // `step`, one per gear [force], told in time order before the time history steps past
-  // that sample, so that its later steps may see them.
+  // that sample, so that its later steps may see them; the last one told may be told
+  // again (its forces made anew), replacing it.
   virtual void sampled(long step, const double* strut_force) {
     (void)step;
     (void)strut_force;

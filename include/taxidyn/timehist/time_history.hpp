@@ -192,6 +192,9 @@ class TimeHistory {
   // Strut forces of batch samples k0 … k0+nk−1 (element k·gears() + g: gear g at time
   // bat_t_[k], stroke bat_s_, rate bat_sd_) into bat_f_.
   void strutForces(int k0, int nk);
+  // Causal: batch sample k's strut forces told to the input (sample `step`), then made
+  // again with its answer and told again (see dopri5.cpp).
+  void tellCausal(int k, long step);
   // Throws NumericalError if a strut force of batch sample k is not finite.
   void checkStrutForces(int k) const;
   // What the events watch on one gear at one instant.
@@ -281,6 +284,9 @@ class TimeHistory {
   // right-hand side's, whose gears are evaluated together too.
   static constexpr int kBatchSamples = 32;
   std::vector<double> bat_t_, bat_s_, bat_sd_, bat_f_;
+  // Causal (setCausal()): each batched sample's attachment motion, and tellCausal()'s
+  // scratch (per gear).
+  std::vector<double> bat_w_, bat_wd_, again_w_, again_wd_, again_s_, again_sd_, again_f_;
   std::vector<int> bat_row_;                      // chunk row of each batched sample
   std::vector<char> bat_full_;                    // whether it is a full sample (rhs, record)
   Eigen::MatrixXd bat_x_;                         // a full sample's dense-output state (n × batch)
