@@ -709,16 +709,20 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
   // first samples' forces depend on their own inputs through the higher modes' response
   // within the sample interval; held, they were its largest error (the moonshot's 16 s
   // case: ~2e-5 of static at its second and third samples against ~3e-6 later on).
-  const bool causal_start = causal_first_ && most > 1 && c.last_passes > 1;  // its `causal`
+  // The first pass leads (cannot end the window) after a window of more than one pass.
+  const bool first_leads = most > 1 && c.last_passes > 1;
+  const bool causal_start = first_leads && causal_first_;  // the first pass causal (below)
   hu_.first_step = st.th.step;
   hu_.rows = rows;
-  for (int i = 0; i < rows; ++i) {
-    const double h = i + 1.0;
-    for (int g = 0; g < ng; ++g) {
-      const double u1 = c.hi.u(g), s = u1 - c.u_before(0, g), cv = s - (c.u_before(0, g) - c.u_before(1, g));
+  for (int g = 0; g < ng; ++g) {
+    const double u1 = c.hi.u(g), s = u1 - c.u_before(0, g), cv = s - (c.u_before(0, g) - c.u_before(1, g));
+    for (int i = 0; i < rows; ++i) {
+      const double h = i + 1.0;
       hu_.data(i, g) = causal_start ? u1 + s * h + cv * (h * (h + 1.0) / 2.0) : u1;
     }
-    if (lift_.enabled()) hu_.data(i, ng) = lift_.force(motion_.speed(hu_.time(i))) - lift0_;
+  }
+  if (lift_.enabled()) {
+    for (int i = 0; i < rows; ++i) hu_.data(i, ng) = lift_.force(motion_.speed(hu_.time(i))) - lift0_;
   }
   double change = 0.0, before = 0.0;  // the last pass's change and the one before's
   bool exact = !cheap_passes_;
@@ -750,7 +754,7 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
     // kCheapFrom), their evaluation costs less than the half pass more that this takes
     // on average, and every pass is exact.
     const bool cheap = !exact && pass < most &&
-                       (pass == 1 ? c.last_passes > 1
+                       (pass == 1 ? first_leads
                                   : !(pass == 2 && quiet) && change > kCheapUntil * a_.iteration_tolerance &&
                                         change <= 0.5 * before);
     exact = !cheap;
@@ -758,13 +762,13 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
     // error, ~first_pass_tolerance, is far below its held input's, ~1e-2 of static) and
     // cannot end the window. The second pass, whose steps the later ones replay, and
     // every later one take the tolerance in use.
-    const bool leading = pass == 1 && pass < most && c.last_passes > 1;
+    const bool leading = pass == 1 && first_leads;
     const bool loose = leading && a_.first_pass_tolerance > a_.tolerance;
     th_.setTolerance(loose ? a_.first_pass_tolerance : a_.tolerance);
     // That pass is causal where the higher modes can follow: they see each sample's strut
     // forces as the pass makes them, the later samples' extrapolated, instead of the
     // last window's held (its own forces in place of a guess for all but the step ahead).
-    const bool causal = leading && causal_first_;  // causal_start's
+    const bool causal = pass == 1 && causal_start;
     hi_->setBetween(cheap ? synth::BetweenSamples::Hermite : synth::BetweenSamples::Exact);
     hi_->setWindow(c.hi, hu_);
     if (causal) hi_->follow(fs0_.data(), ng);
