@@ -13,6 +13,7 @@
 
 #include "taxidyn/common/anderson.hpp"
 #include "taxidyn/common/error.hpp"
+#include "taxidyn/common/extrapolation.hpp"
 #include "taxidyn/common/format.hpp"
 #include "taxidyn/common/text.hpp"
 #include "taxidyn/import/calculix.hpp"
@@ -715,11 +716,8 @@ void Simulation::iterateSpan(SimulationState& st, int rows, timehist::RowSelecti
   hu_.first_step = st.th.step;
   hu_.rows = rows;
   for (int g = 0; g < ng; ++g) {
-    const double u1 = c.hi.u(g), s = u1 - c.u_before(0, g), cv = s - (c.u_before(0, g) - c.u_before(1, g));
-    for (int i = 0; i < rows; ++i) {
-      const double h = i + 1.0;
-      hu_.data(i, g) = causal_start ? u1 + s * h + cv * (h * (h + 1.0) / 2.0) : u1;
-    }
+    const BackwardParabola p(c.hi.u(g), c.u_before(0, g), c.u_before(1, g));
+    for (int i = 0; i < rows; ++i) hu_.data(i, g) = causal_start ? p.at(i + 1.0) : c.hi.u(g);
   }
   if (lift_.enabled()) {
     for (int i = 0; i < rows; ++i) hu_.data(i, ng) = lift_.force(motion_.speed(hu_.time(i))) - lift0_;

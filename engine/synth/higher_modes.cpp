@@ -1,5 +1,7 @@
 #include "taxidyn/synth/higher_modes.hpp"
 
+#include "taxidyn/common/extrapolation.hpp"
+
 #include <algorithm>
 #include <cstddef>
 #include <cmath>
@@ -384,15 +386,13 @@ void HigherModes::sampled(long step, const double* strut_force) {
   // The samples after it on the parabola through it and the two before (the line through
   // it and the one before if that is the window's start: u_'s row 0).
   for (int g = 0; g < follow_n_; ++g) {
-    const double v = strut_force[g] - follow_off_[static_cast<size_t>(g)], slope = v - u_(r - 1, g);
-    const double c = r >= 2 ? slope - (u_(r - 1, g) - u_(r - 2, g)) : 0.0;  // the second difference
-    curv_[static_cast<size_t>(g)] = c;
+    const double v = strut_force[g] - follow_off_[static_cast<size_t>(g)];
+    const BackwardParabola p =
+        r >= 2 ? BackwardParabola(v, u_(r - 1, g), u_(r - 2, g)) : BackwardParabola::line(v, u_(r - 1, g));
+    curv_[static_cast<size_t>(g)] = p.d2;
     told_[static_cast<size_t>(g)] = again ? v - u_(r, g) : v;
     u_(r, g) = v;
-    for (long q = r + 1; q <= rows_in_ + 1; ++q) {
-      const double h = static_cast<double>(q - r);
-      u_(q, g) = v + slope * h + c * (h * (h + 1.0) / 2.0);
-    }
+    for (long q = r + 1; q <= rows_in_ + 1; ++q) u_(q, g) = p.at(static_cast<double>(q - r));
   }
   // Its response into known_.
   addResponse(known_, static_cast<int>(r), 0, follow_n_, usedColumns(), told_.data());
