@@ -124,7 +124,7 @@ template <int S>
 
 // `rows` ≤ kRowsAtOnce samples: all together when there are that many, else one by one.
 #if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
-__attribute__((target_clones("avx2", "default")))
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #endif
 void mapSamples(int rows, const double* a, int nx, int ng, const double* const* x, const double* const* f,
                 double* const* y, int n) {

@@ -155,14 +155,14 @@ Iso8608::Iso8608(const Iso8608Params& p, const std::string& name)
 
 namespace {
 
-// Four doubles, elementwise IEEE operations (GCC/Clang vector extension): AVX2 does them
-// in one instruction, the baseline in two; the bits are the same.
-typedef double V4 __attribute__((vector_size(32)));
+// Eight doubles, elementwise IEEE operations (GCC/Clang vector extension): AVX-512 does
+// them in one instruction, AVX2 in two, the baseline in four; the bits are the same.
+typedef double V8 __attribute__((vector_size(64)));
 
-// Unaligned: the blocks are plain doubles. Always inlined (a V4 passed by value would
-// have a different ABI in the two builds).
-[[gnu::always_inline]] inline void load(V4& v, const double* p) { std::memcpy(&v, p, sizeof v); }
-[[gnu::always_inline]] inline void store(double* p, const V4& v) { std::memcpy(p, &v, sizeof v); }
+// Unaligned: the blocks are plain doubles. Always inlined (a V8 passed by value would
+// have a different ABI in the builds).
+[[gnu::always_inline]] inline void load(V8& v, const double* p) { std::memcpy(&v, p, sizeof v); }
+[[gnu::always_inline]] inline void store(double* p, const V8& v) { std::memcpy(p, &v, sizeof v); }
 
 }  // namespace
 
@@ -171,9 +171,9 @@ typedef double V4 __attribute__((vector_size(32)));
 // points at a time, each lane's phasor advanced by the exact rotation over kLanes points:
 // the recurrence runs kBlock/kLanes steps from an exact anchor, so its rounding stays
 // ~1e-14 of the amplitude and the last point matches the next block's anchored first.
-__attribute__((target_clones("avx2", "default")))
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 void Iso8608::compute(std::int64_t b, double* value, double* slope) const {
-  static_assert(kLanes == 8 && kStride % kLanes == 0, "two V4 per lane group");
+  static_assert(kLanes == 8 && kStride % kLanes == 0, "one V8 per lane group");
   std::fill(value, value + kStride, 0.0);
   std::fill(slope, slope + kStride, 0.0);
   const double i0 = static_cast<double>(b) * kBlock;  // exact: |b·kBlock| < 2^51
@@ -190,26 +190,17 @@ void Iso8608::compute(std::int64_t b, double* value, double* slope) const {
     }
     const double a = amp_[k];
     const double d = -kTwoPi * cycles_[k] * a;  // d/dj of a·cos(2π c j + θ), over sin
-    const V4 va = {a, a, a, a}, vd = {d, d, d, d};
-    const V4 c8 = {rot8_[2 * k], rot8_[2 * k], rot8_[2 * k], rot8_[2 * k]};
-    const V4 s8 = {rot8_[2 * k + 1], rot8_[2 * k + 1], rot8_[2 * k + 1], rot8_[2 * k + 1]};
-    V4 re0, re1, im0, im1, v0, v1, s0, s1;
-    load(re0, re);
-    load(re1, re + 4);
-    load(im0, im);
-    load(im1, im + 4);
+    const double c8 = rot8_[2 * k], s8 = rot8_[2 * k + 1];
+    V8 vre, vim, v, sl;
+    load(vre, re);
+    load(vim, im);
     for (int q = 0; q < kStride; q += kLanes) {
-      load(v0, value + q);
-      load(v1, value + q + 4);
-      load(s0, slope + q);
-      load(s1, slope + q + 4);
-      store(value + q, v0 + va * re0);
-      store(value + q + 4, v1 + va * re1);
-      store(slope + q, s0 + vd * im0);
-      store(slope + q + 4, s1 + vd * im1);
-      const V4 nr0 = re0 * c8 - im0 * s8, ni0 = re0 * s8 + im0 * c8;
-      const V4 nr1 = re1 * c8 - im1 * s8, ni1 = re1 * s8 + im1 * c8;
-      re0 = nr0, im0 = ni0, re1 = nr1, im1 = ni1;
+      load(v, value + q);
+      load(sl, slope + q);
+      store(value + q, v + a * vre);
+      store(slope + q, sl + d * vim);
+      const V8 nr = vre * c8 - vim * s8, ni = vre * s8 + vim * c8;
+      vre = nr, vim = ni;
     }
   }
 }

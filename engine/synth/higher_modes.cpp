@@ -53,6 +53,25 @@ int polynomialOrderFor(const Eigen::VectorXd& omega, const Eigen::VectorXd& mass
   }
   return 0;
 }
+
+// o[l] += h[l]·u, l < n: an input's impulse response added (built for AVX-512, AVX2 and
+// the baseline: without FMA contraction, the same bits).
+#if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+#endif
+void axpyKernel(int n, const double* __restrict h, double u, double* __restrict o) {
+  for (int l = 0; l < n; ++l) o[l] += h[l] * u;
+}
+
+// o[l] += st[l]·u + rp[l]·s + qd[l]·c, l < n: a parabola's step, ramp and quad responses.
+#if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+#endif
+void parabolaKernel(int n, const double* __restrict st, const double* __restrict rp, const double* __restrict qd,
+                    double u, double s, double c, double* __restrict o) {
+  for (int l = 0; l < n; ++l) o[l] += st[l] * u + rp[l] * s + qd[l] * c;
+}
+
 }  // namespace
 
 HigherModes::Split HigherModes::split(const Eigen::VectorXd& omega, const Eigen::VectorXd& zeta,
@@ -324,15 +343,9 @@ void HigherModes::addResponse(stream::RowMatrix& out, int s, int i0, int i1, int
     const double ui = u[i];
     const double* h = &impulse_(static_cast<Eigen::Index>(i) * lags, 0);
     if (used == nc) {
-      double* o = &out(s, 0);
-      const int len = (last - s + 1) * nc;
-      for (int l = 0; l < len; ++l) o[l] += h[l] * ui;
+      axpyKernel((last - s + 1) * nc, h, ui, &out(s, 0));
     } else {
-      for (int r = 0; r <= last - s; ++r) {
-        double* o = &out(s + r, 0);
-        const double* hr = h + static_cast<std::ptrdiff_t>(r) * nc;
-        for (int l = 0; l < used; ++l) o[l] += hr[l] * ui;
-      }
+      for (int r = 0; r <= last - s; ++r) axpyKernel(used, h + static_cast<std::ptrdiff_t>(r) * nc, ui, &out(s + r, 0));
     }
   }
 }
@@ -357,7 +370,7 @@ void HigherModes::ensureRows(int upto) {
       const double* rp = &ramp_(static_cast<Eigen::Index>(g) * lags + (r - k - 1), 0);
       const double* qd = &quad_(static_cast<Eigen::Index>(g) * lags + (r - k - 1), 0);
       const double c = curv_[static_cast<size_t>(g)], sl = slope - c;
-      for (int l = 0; l < used; ++l) out[l] += st[l] * uk + rp[l] * sl + qd[l] * c;
+      parabolaKernel(used, st, rp, qd, uk, sl, c, out);
       if (r == last) {
         const double* h0 = &impulse_(static_cast<Eigen::Index>(g) * lags, 0);
         const double d = sl + c * static_cast<double>(last - k);
@@ -484,7 +497,7 @@ namespace {
 // as eight lanes over the interleaved state. Built like stepKernel (the same bits on
 // AVX2 and the baseline).
 #if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
-__attribute__((target_clones("avx2", "default")))
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #endif
 void projectKernel(int m, const double* __restrict c2, const double* __restrict xs, double& w, double& wd) {
   double s[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // s[2u]: q's sum u, s[2u + 1]: q̇'s
@@ -504,7 +517,7 @@ void projectKernel(int m, const double* __restrict c2, const double* __restrict 
 // [2j + 1]; c: the eight coefficient arrays). Built for AVX2 and the baseline, without
 // FMA contraction (the file's flags): the same bits on either.
 #if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
-__attribute__((target_clones("avx2", "default")))
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #endif
 void stepKernel(int m, const double* const* c, const double* __restrict f0, const double* __restrict f1,
                 const double* __restrict xs, double* __restrict o) {

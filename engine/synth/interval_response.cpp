@@ -41,7 +41,7 @@ void invalid(const std::string& what) { throw std::invalid_argument("IntervalRes
 // additions), as four lanes. Built for AVX2 and the baseline without FMA contraction
 // (the file's flags): the same bits on either.
 #if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
-__attribute__((target_clones("avx2", "default")))
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #endif
 double dotPair(int n, const double* __restrict a, const double* __restrict x, const double* __restrict b,
                const double* __restrict y) {
@@ -178,7 +178,7 @@ namespace {
 // first so that pq is set by the first. Built for AVX2 and the baseline without FMA
 // contraction (the file's flags): the same bits on either.
 #if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
-__attribute__((target_clones("avx2", "default")))
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #endif
 void weightedBlocks(int modes, const int* __restrict off, int R, const double* __restrict wa,
                     const double* __restrict a, const double* __restrict wb, const double* __restrict b,
