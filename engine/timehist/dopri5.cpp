@@ -271,6 +271,7 @@ void TimeHistory::tellCausal(int k, long step) {
   const int ng = gears();
   double* f = &bat_f_[static_cast<size_t>(k) * ng];
   input_->sampled(step, f);
+  inputChanged();
   input_->at(bat_t_[k], again_w_.data(), again_wd_.data());
   for (int g = 0; g < ng; ++g) {
     const size_t e = static_cast<size_t>(k) * ng + g;
@@ -288,6 +289,7 @@ void TimeHistory::tellCausal(int k, long step) {
     bat_sd_[e] = again_sd_[g];
   }
   input_->sampled(step, f);
+  inputChanged();
 }
 
 void TimeHistory::processDopri(TimeHistoryState& st, int rows, stream::Chunk& modal,

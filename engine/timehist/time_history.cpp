@@ -97,6 +97,7 @@ void TimeHistory::process(TimeHistoryState& st, int rows, stream::Chunk& modal,
   modal.first_step = gear.first_step = st.step;
   modal.rows = gear.rows = rows;
   watch_carried_ = false;  // the state may have been restored since the last call
+  inputChanged();          // and the input set anew
   if (ip_.scheme == Scheme::Dopri5) {
     if (record_) {
       if (record_ == replay_) throw std::invalid_argument("TimeHistory: recording steps into the record it replays");
@@ -305,7 +306,10 @@ void TimeHistory::processRk4(TimeHistoryState& st, int rows, stream::Chunk& moda
         // the events watch there: the end of the step before, the start of this one.
         rhs(a, st.x, piece_.data(), work_.k1, eval_.data(), watch_b_.data());
         record(i, st.x, modal, gear);
-        if (causal_ && input_) input_->sampled(st.step, &gear.data(i, 0));
+        if (causal_ && input_) {
+          input_->sampled(st.step, &gear.data(i, 0));
+          inputChanged();
+        }
         if (i > 0) detectEvents(static_cast<double>(st.step - 1) * dt_, a);
         std::swap(watch_a_, watch_b_);
       }

@@ -124,7 +124,10 @@ class TimeHistory {
   // process() on; alive as long as it is set. With one, the adaptive scheme's steps end
   // at the end of every process() call and each call recomputes its first stage (the
   // input may have changed since the state was made).
-  void setAttachmentInput(AttachmentInput* input) { input_ = input; }
+  void setAttachmentInput(AttachmentInput* input) {
+    input_ = input;
+    inputChanged();
+  }
 
   // Adaptive scheme: from the next process() on, each call clears *rec and records in it
   // the step in progress at its start (the one its first samples may lie in; none in the
@@ -181,10 +184,16 @@ class TimeHistory {
   void clearEvents() { events_.clear(); }
 
  private:
-  // The attachment input at t into w_, wd_ (zeros without one).
+  // The attachment input at t into w_, wd_ (zeros without one). Asked again at the same
+  // t (a step's last two stages and its end's watch), the last answer: the input changes
+  // only between process() calls and when it is told a sample (inputChanged()).
   void attachmentAt(double t) const {
-    if (input_) input_->at(t, w_.data(), wd_.data());
+    if (input_ && !(t == w_t_)) {
+      input_->at(t, w_.data(), wd_.data());
+      w_t_ = t;
+    }
   }
+  void inputChanged() const { w_t_ = std::numeric_limits<double>::quiet_NaN(); }
   // Stroke s and stroke rate sd of gear g in state x at time t (the attachment input at
   // t in w_, wd_); throws NumericalError
   // if the stroke exhausts the air volume.
@@ -293,6 +302,7 @@ class TimeHistory {
   std::vector<double> bat_piece_;                 // and its runway pieces (gears per sample)
   AttachmentInput* input_ = nullptr;
   mutable std::vector<double> w_, wd_;  // its displacement and velocity per gear
+  mutable double w_t_ = std::numeric_limits<double>::quiet_NaN();  // at this time (NaN: none)
   double window_end_ = 0.0;             // with an input: the adaptive steps end here [time]
   // Recording and replaying steps (recordSteps, replaySteps); within one process() call:
   // the next recorded step to look at and whether the replay has fallen back.
