@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <numbers>
 #include <random>
 
-#include "hermite.hpp"
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
 
@@ -149,7 +149,10 @@ Iso8608::Iso8608(const Iso8608Params& p, const std::string& name)
     variance_ += power;
     lo = hi;
   }
-  store_.assign(static_cast<std::size_t>(2 * kSlots * kStride), 0.0);
+  store_.assign(static_cast<std::size_t>(kSlots * kSlotSize + kCoef), 0.0);
+  const auto misalign = reinterpret_cast<std::uintptr_t>(store_.data()) % (kCoef * sizeof(double));
+  slots_ = store_.data() + (misalign ? (kCoef * sizeof(double) - misalign) / sizeof(double) : 0);
+  scratch_.assign(static_cast<std::size_t>(3 * kStride), 0.0);
   index_.fill(kNoBlock);
 }
 
@@ -172,10 +175,12 @@ typedef double V8 __attribute__((vector_size(64)));
 // the recurrence runs kBlock/kLanes steps from an exact anchor, so its rounding stays
 // ~1e-14 of the amplitude and the last point matches the next block's anchored first.
 __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
-void Iso8608::compute(std::int64_t b, double* value, double* slope) const {
+void Iso8608::compute(std::int64_t b, double* coef) const {
   static_assert(kLanes == 8 && kStride % kLanes == 0, "one V8 per lane group");
-  std::fill(value, value + kStride, 0.0);
-  std::fill(slope, slope + kStride, 0.0);
+  double* value = scratch_.data();
+  double* slope = value + kStride;
+  double* curv = slope + kStride;
+  std::fill(value, value + 3 * kStride, 0.0);
   const double i0 = static_cast<double>(b) * kBlock;  // exact: |b·kBlock| < 2^51
   const std::size_t K = amp_.size();
   for (std::size_t k = 0; k < K; ++k) {
@@ -190,26 +195,44 @@ void Iso8608::compute(std::int64_t b, double* value, double* slope) const {
     }
     const double a = amp_[k];
     const double d = -kTwoPi * cycles_[k] * a;  // d/dj of a·cos(2π c j + θ), over sin
+    const double e = kTwoPi * cycles_[k] * d;  // d²/dj², over cos
     const double c8 = rot8_[2 * k], s8 = rot8_[2 * k + 1];
-    V8 vre, vim, v, sl;
+    V8 vre, vim, v, sl, cv;
     load(vre, re);
     load(vim, im);
     for (int q = 0; q < kStride; q += kLanes) {
       load(v, value + q);
       load(sl, slope + q);
+      load(cv, curv + q);
       store(value + q, v + a * vre);
       store(slope + q, sl + d * vim);
+      store(curv + q, cv + e * vre);
       const V8 nr = vre * c8 - vim * s8, ni = vre * s8 + vim * c8;
       vre = nr, vim = ni;
     }
   }
+  // Each interval's quintic p(t) = Σ c_n tⁿ: p, p′, p″ at t = 0 and t = 1 the grid
+  // points' (c0, c1, c2 from the left end; c3 … c5 from the right end's conditions).
+  for (int j = 0; j < kBlock; ++j) {
+    const double p0 = value[j], m0 = slope[j], m1 = slope[j + 1], k0 = curv[j], k1 = curv[j + 1];
+    const double dp = value[j + 1] - p0;
+    double* c = coef + static_cast<std::ptrdiff_t>(j) * kCoef;
+    c[0] = p0;
+    c[1] = m0;
+    c[2] = 0.5 * k0;
+    c[3] = 10.0 * dp - 6.0 * m0 - 4.0 * m1 - 1.5 * k0 + 0.5 * k1;
+    c[4] = -15.0 * dp + 8.0 * m0 + 7.0 * m1 + 1.5 * k0 - k1;
+    c[5] = 6.0 * dp - 3.0 * (m0 + m1) - 0.5 * (k0 - k1);
+    c[6] = c[7] = 0.0;
+  }
+  double* end = coef + static_cast<std::ptrdiff_t>(kBlock) * kCoef;
+  end[0] = value[kBlock];
+  end[1] = slope[kBlock];
+  end[2] = 0.5 * curv[kBlock];
 }
 
 Iso8608::Block Iso8608::block(std::int64_t b) const {
-  auto at = [&](int s) {
-    const double* v = store_.data() + static_cast<std::ptrdiff_t>(2 * s * kStride);
-    return Block{v, v + kStride};
-  };
+  auto at = [&](int s) { return Block{slots_ + static_cast<std::ptrdiff_t>(s) * kSlotSize}; };
   ++clock_;
   if (index_[static_cast<std::size_t>(last_)] != b) {
     int s = 0;
@@ -217,8 +240,7 @@ Iso8608::Block Iso8608::block(std::int64_t b) const {
     if (s == kSlots) {
       // Miss: the least recently used slot takes block b.
       s = static_cast<int>(std::min_element(used_.begin(), used_.end()) - used_.begin());
-      double* v = store_.data() + static_cast<std::ptrdiff_t>(2 * s * kStride);
-      compute(b, v, v + kStride);
+      compute(b, slots_ + static_cast<std::ptrdiff_t>(s) * kSlotSize);
       index_[static_cast<std::size_t>(s)] = b;
       ++computed_;
     }
@@ -237,15 +259,18 @@ ProfileSample Iso8608::sum(double x) const {
   const std::int64_t b = floorDiv(i, kBlock);
   const auto j = static_cast<std::size_t>(i - b * kBlock);
   const Block blk = block(b);
-  // In grid units (t = g − i in [0, 1)): the stored slopes are per grid interval.
-  const ProfileSample s =
-      hermite(g - gi, 0.0, 1.0, blk.value[j], blk.value[j + 1], blk.slope[j], blk.slope[j + 1]);
-  return {metre_ * s.height, inv_delta_ * s.slope};
+  // In grid units (t = g − i in [0, 1)): the coefficients are per grid interval^n.
+  // Estrin's scheme (the time history waits on it).
+  const double* c = blk.coef + j * kCoef;
+  const double t = g - gi, t2 = t * t;
+  const double h = (c[0] + c[1] * t) + t2 * ((c[2] + c[3] * t) + t2 * (c[4] + c[5] * t));
+  const double d = (c[1] + 2.0 * c[2] * t) + t2 * ((3.0 * c[3] + 4.0 * c[4] * t) + t2 * (5.0 * c[5]));
+  return {metre_ * h, inv_delta_ * d};
 }
 
 ProfileSample Iso8608::gridPoint(std::int64_t b, int j) const {
-  const Block blk = block(b);
-  return {metre_ * blk.value[j], inv_delta_ * blk.slope[j]};
+  const double* c = block(b).coef + static_cast<std::ptrdiff_t>(j) * kCoef;
+  return {metre_ * c[0], inv_delta_ * c[1]};
 }
 
 ProfileSample Iso8608::exactSum(double x) const {

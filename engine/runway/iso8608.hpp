@@ -9,9 +9,11 @@
 // standard fixes, its bits turned into [0, 1) here (no <random> distribution, whose
 // algorithms are the library's own).
 //
-// The sum is sampled, values and exact slopes, on a uniform grid of spacing
-// Δ = 1/(16 n_max) metres, in blocks of kBlock intervals; between grid points it is the
-// cubic Hermite interpolant (C¹: no breakpoints inside). A block is a pure function of
+// The sum is sampled, values and exact slopes and curvatures, on a uniform grid of
+// spacing Δ = 1/(16 n_max) metres, in blocks of kBlock intervals; between grid points it
+// is the quintic Hermite interpolant (C²: no breakpoints inside, and no jump in the
+// curvature at the grid points, which with a tire's damping would be a kink in the
+// right-hand side at every grid point, where the adaptive steps were rejected). A block is a pure function of
 // (parameters, block index): each harmonic's phasor is anchored with cos/sin at the
 // block's first grid point and advanced by exact rotations inside it. So the profile is
 // the same whatever the order of the queries, the window length or a resume, and only a
@@ -39,6 +41,9 @@ class Iso8608 final : public Feature {
 
   // `name` is the config table name, used in error key paths (runway.<name>.<key>).
   Iso8608(const Iso8608Params& p, const std::string& name);
+  // Not copied: its cache's slots point into its own store.
+  Iso8608(const Iso8608&) = delete;
+  Iso8608& operator=(const Iso8608&) = delete;
 
   ProfileSample evalOnPiece(double x, double x_piece) const override;
   double nextBreak(double x) const override;
@@ -59,13 +64,16 @@ class Iso8608 final : public Feature {
   std::uint64_t blocksComputed() const { return computed_; }
 
  private:
-  // Values and slopes of block b's grid points, block-local index 0..kBlock.
+  // Block b's interpolant: for each grid interval j = 0..kBlock−1 the quintic's Taylor
+  // coefficients at its left end, in grid units (t = 0..1 over it; [m per grid
+  // interval^n]), kCoef doubles from coef + j·kCoef (one cache line); at j = kBlock the
+  // last grid point's value, slope and half curvature.
+  static constexpr int kCoef = 8;
   struct Block {
-    const double* value;  // [m]
-    const double* slope;  // [m per grid interval]
+    const double* coef;
   };
   Block block(std::int64_t b) const;
-  void compute(std::int64_t b, double* value, double* slope) const;
+  void compute(std::int64_t b, double* coef) const;
 
   // Harmonics (structure of arrays, the block kernel's inner loop runs over lanes).
   std::vector<double> amp_;     // A_k [m]
@@ -86,10 +94,14 @@ class Iso8608 final : public Feature {
   std::array<double, 4> breaks_{};  // start, start + taper, end − taper, end; distinct
   int n_breaks_ = 0;
 
-  // Block cache: kSlots blocks of (kBlock + kLanes) values, then as many slopes; the
-  // values past kBlock are the kernel's padding to whole lanes.
+  // Block cache: kSlots blocks of (kBlock + 1)·kCoef coefficients, from slots_ (aligned to
+  // a cache line in store_); the kernel's sums (values, slopes, curvatures: kBlock + kLanes
+  // each, past kBlock its padding to whole lanes) in scratch_.
   static constexpr int kStride = kBlock + kLanes;
+  static constexpr int kSlotSize = (kBlock + 1) * kCoef;
   mutable std::vector<double> store_;
+  double* slots_ = nullptr;
+  mutable std::vector<double> scratch_;
   mutable std::array<std::int64_t, kSlots> index_{};
   mutable std::array<std::uint64_t, kSlots> used_{};
   mutable std::uint64_t clock_ = 0;

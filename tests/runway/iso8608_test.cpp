@@ -312,13 +312,15 @@ TEST(Iso8608Grid, InterpolantMatchesTheExactSum) {
   const double rms = std::sqrt(f.variance()), slope_rms = std::sqrt(s2 / static_cast<double>(xs.size()));
   std::printf("  largest interpolation error: height %.2e of the rms %.3e m, slope %.2e of the slope rms %.3e\n",
               worst_h / rms, rms, worst_s / slope_rms, slope_rms);
-  // Cubic Hermite with exact slopes, 16 points per shortest wavelength: the error of
-  // a harmonic of wavelength λ is ~(2πΔ/λ)^4/384 of its amplitude in height, ~(2πΔ/λ)³/24 in
-  // slope; the short waves carry little of the height (w = 2) but most of the slope.
-  // At n_max a harmonic (7e-5 m, 5e-3 of the rms, for class C) is off by 6e-5 of
-  // itself in height; the few hundred of the top octave add up to a few 1e-6 of the rms.
-  EXPECT_LT(worst_h / rms, 1e-5);
-  EXPECT_LT(worst_s / slope_rms, 2e-3);
+  // Quintic Hermite with exact slopes and curvatures, 16 points per shortest wavelength:
+  // the error of a harmonic of wavelength λ is at most (2πΔ/λ)⁶/46080 of its amplitude in
+  // height (f⁽⁶⁾·t³(1 − t)³Δ⁶/6!), ~(2πΔ/λ)⁵/26000 in slope; the short waves carry little
+  // of the height (w = 2) but most of the slope. At n_max a harmonic (7e-5 m, 5e-3 of the
+  // rms, for class C) is off by 8e-8 of itself in height; the few hundred of the top
+  // octave add up to ~1e-8 of the rms (the cubic Hermite of values and slopes alone was
+  // 4.8e-6 and 5.9e-4).
+  EXPECT_LT(worst_h / rms, 1e-7);
+  EXPECT_LT(worst_s / slope_rms, 1e-5);
 }
 
 TEST(Iso8608Grid, SlopeIsTheDerivativeOfTheHeight) {
@@ -333,9 +335,31 @@ TEST(Iso8608Grid, SlopeIsTheDerivativeOfTheHeight) {
   }
   const double slope_rms = std::sqrt(s2 / static_cast<double>(xs.size()));
   std::printf("  largest |central difference - slope|: %.2e of the slope rms\n", worst / slope_rms);
-  // The cubic's d³r/dx³ (at most ~15 /m² here) times d²/6 = 1.2e-9 m², ~1e-6 of the
-  // slope rms; the rounding of the difference, ~1e-17 m/d, is far below.
+  // The interpolant's d³r/dx³ (at most ~15 /m² here) times d²/6 = 1.2e-9 m², ~1e-6 of
+  // the slope rms; the rounding of the difference, ~1e-17 m/d, is far below.
   EXPECT_LT(worst / slope_rms, 1e-5);
+}
+
+TEST(Iso8608Grid, CurvatureIsContinuousAtTheGridPoints) {
+  // C²: the slope's one-sided differences either side of a grid point agree to their
+  // own O(d) error, d·r‴ ≈ 2πd/λ of the curvature at the shortest waves (d = Δ/10⁴: 4e-5
+  // there). A C¹ interpolant's curvature jumps there: the cubic Hermite of values and
+  // slopes by up to ~(2πΔ/λ)²/12 = 1.3 % of a short wave's curvature (8e-3 of the rms here).
+  const Iso8608 f(classC(30000.0, 13), "iso");
+  const double delta = f.gridSpacing(), d = delta / 1e4;
+  double worst = 0.0, k2 = 0.0;
+  int n = 0;
+  for (int j = 1000; j < 1001000; j += 997) {  // grid points, across many blocks
+    const double x = 100.0 + j * delta;  // 100 m: clear of the taper (90.9 m)
+    const double s0 = f.sum(x).slope, left = (s0 - f.sum(x - d).slope) / d, right = (f.sum(x + d).slope - s0) / d;
+    worst = std::max(worst, std::abs(right - left));
+    k2 += 0.25 * (left + right) * (left + right);
+    ++n;
+  }
+  const double curv_rms = std::sqrt(k2 / n);
+  std::printf("  largest curvature jump at a grid point: %.2e of the curvature rms %.3e /m\n", worst / curv_rms,
+              curv_rms);
+  EXPECT_LT(worst / curv_rms, 2e-3);
 }
 
 TEST(Iso8608Ends, StartsAndEndsAtRestAndIsC1AtTheTaperJoints) {
