@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstring>
 #include <cmath>
 #include <stdexcept>
 #include <utility>
@@ -70,6 +71,60 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 void parabolaKernel(int n, const double* __restrict st, const double* __restrict rp, const double* __restrict qd,
                     double u, double s, double c, double* __restrict o) {
   for (int l = 0; l < n; ++l) o[l] += st[l] * u + rp[l] * s + qd[l] * c;
+}
+
+
+// projectKernel()'s sums of `count` coefficient arrays (array p at c2 + p·2m) over
+// `rows` states (state r at xs + r·2m) into w[p·rows + r], wd[p·rows + r]: each array read
+// once for four states. Each sum is projectKernel()'s, in the same order (the same bits).
+typedef double V8 __attribute__((vector_size(64)));  // elementwise, any instruction set
+template <int Q>
+[[gnu::always_inline]] inline void projectRows(int m, const double* __restrict c2, const double* __restrict xs,
+                                               double* w, double* wd) {
+  const std::ptrdiff_t n2 = 2 * static_cast<std::ptrdiff_t>(m);
+  V8 s[Q];
+  for (int q = 0; q < Q; ++q) s[q] = V8{0, 0, 0, 0, 0, 0, 0, 0};
+  int j = 0;
+  for (; j + 4 <= m; j += 4) {
+    V8 c;
+    std::memcpy(&c, c2 + 2 * j, sizeof c);
+    for (int q = 0; q < Q; ++q) {
+      V8 x;
+      std::memcpy(&x, xs + q * n2 + 2 * j, sizeof x);
+      s[q] += c * x;
+    }
+  }
+  for (int q = 0; q < Q; ++q) {
+    double t[8];
+    std::memcpy(t, &s[q], sizeof t);
+    for (int jj = j; jj < m; ++jj) {
+      t[0] += c2[2 * jj] * xs[q * n2 + 2 * jj];
+      t[1] += c2[2 * jj + 1] * xs[q * n2 + 2 * jj + 1];
+    }
+    w[q] = (t[0] + t[2]) + (t[4] + t[6]);
+    wd[q] = (t[1] + t[3]) + (t[5] + t[7]);
+  }
+}
+
+#if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+#endif
+void projectRowsKernel(int m, int count, const double* __restrict c2, int rows, const double* __restrict xs,
+                       double* __restrict w, double* __restrict wd) {
+  const std::ptrdiff_t n2 = 2 * static_cast<std::ptrdiff_t>(m);
+  for (int p = 0; p < count; ++p) {
+    const double* cp = c2 + p * n2;
+    double* wp = w + static_cast<std::ptrdiff_t>(p) * rows;
+    double* wdp = wd + static_cast<std::ptrdiff_t>(p) * rows;
+    int r = 0;
+    for (; r + 4 <= rows; r += 4) projectRows<4>(m, cp, xs + r * n2, wp + r, wdp + r);
+    switch (rows - r) {
+      case 3: projectRows<3>(m, cp, xs + r * n2, wp + r, wdp + r); break;
+      case 2: projectRows<2>(m, cp, xs + r * n2, wp + r, wdp + r); break;
+      case 1: projectRows<1>(m, cp, xs + r * n2, wp + r, wdp + r); break;
+      default: break;
+    }
+  }
 }
 
 }  // namespace
@@ -216,6 +271,9 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
     // x_1 = A·x_0 + B0·p_i (its hold to sample 1), x_j = A·x_{j−1}; projected.
     impulse_.setZero(static_cast<Eigen::Index>(ni) * (window + 3), nproj_ * ng_);
     free_.setZero(window + 3, nproj_ * ng_);
+    free_states_.assign(static_cast<size_t>(window + 3) * 2 * m_, 0.0);
+    free_w_.assign(static_cast<size_t>(window + 3) * nproj_ * ng_, 0.0);
+    free_wd_.assign(free_w_.size(), 0.0);
     free_x_.setZero(2, m_);
     free_u_.setZero(ni);
     Eigen::VectorXd zero = Eigen::VectorXd::Zero(m_), unit(m_);
@@ -310,14 +368,34 @@ void HigherModes::convolve() {
     f1_.setZero();
     const double* c[8];
     for (int i = 0; i < 8; ++i) c[i] = coef_[i].data();
+    // The states first, then every projection of them (each projection's coefficients
+    // read once for four states: projectAll() state by state, the same sums).
+    const size_t n2 = 2 * static_cast<size_t>(m_);
     for (int r = 0;; ++r) {
-      projectAll(cur_x_.data(), &free_(r, 0));
+      std::copy(cur_x_.data(), cur_x_.data() + n2, free_states_.data() + r * n2);
       if (r == last) break;
       stepKernel(m_, c, f0_.data(), f1_.data(), cur_x_.data(), step_x_.data());
       cur_x_.swap(step_x_);
       f0_.setZero();
     }
     cur_x_ = free_x_;
+    const int rows = last + 1, np = nproj_ * ng_;
+    // rows2_ (w, ẇ per gear) and wts_ (the scaled derivatives', q's part and q̇'s) follow
+    // one another in memory only by construction here: two calls.
+    projectRowsKernel(m_, ng_, rows2_.data(), rows, free_states_.data(), free_w_.data(), free_wd_.data());
+    if (nproj_ > 2) {
+      projectRowsKernel(m_, (nproj_ - 2) * ng_, wts_.data(), rows, free_states_.data(),
+                        free_w_.data() + static_cast<size_t>(ng_) * rows, free_wd_.data() + static_cast<size_t>(ng_) * rows);
+    }
+    for (int r = 0; r < rows; ++r) {
+      double* row = &free_(r, 0);
+      for (int g = 0; g < ng_; ++g) {
+        row[g] = free_w_[static_cast<size_t>(g) * rows + r];
+        row[ng_ + g] = free_wd_[static_cast<size_t>(g) * rows + r];
+      }
+      for (int i = ng_; i < np - ng_; ++i)
+        row[ng_ + i] = free_w_[static_cast<size_t>(i) * rows + r] + free_wd_[static_cast<size_t>(i) * rows + r];
+    }
   }
   // The free response plus each input's response from its sample on (rows r ≥ s of
   // samples_ and rows 0 … last − s of its impulse response: contiguous, one long sum).

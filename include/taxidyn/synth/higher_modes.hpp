@@ -191,6 +191,8 @@ class HigherModes : public timehist::AttachmentInput {
   // start state in free_x_, free_u_ at free_n0_ (−1: none yet).
   static constexpr int kConvolveUpTo = 64;
   stream::RowMatrix impulse_, free_;
+  // The free response's states (rows × 2·modes) and their projections (by column), scratch.
+  std::vector<double> free_states_, free_w_, free_wd_;
   Eigen::MatrixXd free_x_;
   Eigen::VectorXd free_u_;
   long free_n0_ = -1;
