@@ -60,9 +60,11 @@ struct AnalysisParams {
   // passes (its first input is off by less), the longer, the less each window's start
   // costs (a step cut at its end, a fresh first stage); 16–24 is the fastest on the
   // moonshot's 1202-mode beam (its quick sweep: 3.36 → 3.26 passes a window and −2.4 %
-  // against 32, 16 the same time; 32 was −9 % against 128) and on ISO 8608 class C
-  // (2.62 → 2.48 passes, −2.5 % against 32).
-  int iteration_window = 24;
+  // against 32; 32 was −9 % against 128) and on ISO 8608 class C (2.62 → 2.48 passes,
+  // −2.5 % against 32). Since the C² ISO 8608 profile 16 is (the moonshot's cases at
+  // 20, 40, 60 and 160 kn: 3–5 % less time than at 24; 2.82 → 2.64 passes a window on
+  // its quick sweep; the reference and ISO 8608 class C the same time).
+  int iteration_window = 16;
   // Passes whose inputs and strut forces Anderson's acceleration mixes into the next
   // pass's input (0: each pass takes the last one's strut forces) [-].
   int anderson_depth = 5;
