@@ -74,9 +74,13 @@ void parabolaKernel(int n, const double* __restrict st, const double* __restrict
 }
 
 
-// projectKernel()'s sums of `count` coefficient arrays (array p at c2 + p·2m) over
-// `rows` states (state r at xs + r·2m) into w[p·rows + r], wd[p·rows + r]: each array read
-// once for four states. Each sum is projectKernel()'s, in the same order (the same bits).
+// Σ_j c_j·q_j and Σ_j c_j·q̇_j over m modes of a state (q_j at [2j], q̇_j at [2j + 1])
+// with c2 = the coefficients twice each (c_j at [2j] and [2j + 1]): four partial sums
+// each (a thousand modes' sum is otherwise one chain of additions), mode j in sum j mod 4,
+// as eight lanes over the interleaved state. For `count` coefficient arrays (array p at
+// c2 + p·2m) and `rows` states (state r at xs + r·2m) into w[p·rows + r], wd[p·rows + r],
+// each array read once for four states; every sum in the same order whatever the rows
+// (the same bits), and on every instruction set.
 typedef double V8 __attribute__((vector_size(64)));  // elementwise, any instruction set
 template <int Q>
 [[gnu::always_inline]] inline void projectRows(int m, const double* __restrict c2, const double* __restrict xs,
@@ -265,6 +269,8 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
     last_x_.setZero(2, m_);
     w_.setZero(ng_);
     wd_.setZero(ng_);
+    proj_a_.assign(static_cast<size_t>(std::max(nproj_ - 2, 0) * ng_), 0.0);
+    proj_b_.assign(proj_a_.size(), 0.0);
   }
   if (exact_capable_ && window <= kConvolveUpTo && m_ > 0) {
     // The response to a unit input i at sample 0: x_0 = B1·p_i (its hold from sample −1),
@@ -569,28 +575,6 @@ const double* HigherModes::stateAt(long k) {
 
 namespace {
 
-// Σ_j c_j·q_j and Σ_j c_j·q̇_j over m modes of the state xs (q_j at [2j], q̇_j at [2j + 1])
-// with c2 = the coefficients twice each (c_j at [2j] and [2j + 1]): four partial sums
-// each (a thousand modes' sum is otherwise one chain of additions), mode j in sum j mod 4,
-// as eight lanes over the interleaved state. Built like stepKernel (the same bits on
-// AVX2 and the baseline).
-#if defined(__x86_64__) && !defined(TAXIDYN_NO_CLONES)
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
-#endif
-void projectKernel(int m, const double* __restrict c2, const double* __restrict xs, double& w, double& wd) {
-  double s[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // s[2u]: q's sum u, s[2u + 1]: q̇'s
-  int j = 0;
-  for (; j + 4 <= m; j += 4) {
-    for (int l = 0; l < 8; ++l) s[l] += c2[2 * j + l] * xs[2 * j + l];
-  }
-  for (; j < m; ++j) {
-    s[0] += c2[2 * j] * xs[2 * j];
-    s[1] += c2[2 * j + 1] * xs[2 * j + 1];
-  }
-  w = (s[0] + s[2]) + (s[4] + s[6]);
-  wd = (s[1] + s[3]) + (s[5] + s[7]);
-}
-
 // One recurrence step of m modes (x, out: 2 × m column-major, q_j at [2j], q̇_j at
 // [2j + 1]; c: the eight coefficient arrays). Built for AVX2 and the baseline, without
 // FMA contraction (the file's flags): the same bits on either.
@@ -611,7 +595,7 @@ void stepKernel(int m, const double* const* c, const double* __restrict f0, cons
 }  // namespace
 
 void HigherModes::project(const double* x, double* w, double* wd) const {
-  for (int g = 0; g < ng_; ++g) projectKernel(m_, rows2_.data() + static_cast<size_t>(g) * 2 * m_, x, w[g], wd[g]);
+  projectRowsKernel(m_, ng_, rows2_.data(), 1, x, w, wd);
 }
 
 void HigherModes::projectAll(const double* x, double* row) {
@@ -620,13 +604,11 @@ void HigherModes::projectAll(const double* x, double* row) {
     row[g] = w_(g);
     row[ng_ + g] = wd_(g);
   }
-  for (int n = 2; n < nproj_; ++n) {
-    for (int g = 0; g < ng_; ++g) {
-      double a, b;
-      projectKernel(m_, wts_.data() + static_cast<size_t>((n - 2) * ng_ + g) * 2 * m_, x, a, b);
-      row[n * ng_ + g] = a + b;
-    }
-  }
+  if (nproj_ <= 2) return;
+  // The scaled derivatives' state parts, q's plus q̇'s (wts_'s arrays follow one another).
+  const int nd = (nproj_ - 2) * ng_;
+  projectRowsKernel(m_, nd, wts_.data(), 1, x, proj_a_.data(), proj_b_.data());
+  for (int i = 0; i < nd; ++i) row[2 * ng_ + i] = proj_a_[static_cast<size_t>(i)] + proj_b_[static_cast<size_t>(i)];
 }
 
 void HigherModes::beginPolynomial(long k) {

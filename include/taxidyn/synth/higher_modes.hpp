@@ -197,6 +197,7 @@ class HigherModes : public timehist::AttachmentInput {
   Eigen::VectorXd free_u_;
   long free_n0_ = -1;
   Eigen::VectorXd w_, wd_;  // per gear, scratch
+  std::vector<double> proj_a_, proj_b_;  // projectAll()'s scratch: (nproj − 2)·gears each
   // The exact response's polynomial (see BetweenSamples): P derivatives a side, or 0 (the
   // series); order_: the P in use (1: the cubic, BetweenSamples::Hermite).
   int exact_order_ = 0, order_ = 1;
