@@ -13,9 +13,10 @@
 // spacing Δ = 1/(16 n_max) metres, in blocks of kBlock intervals; between grid points it
 // is the quintic Hermite interpolant (C²: no breakpoints inside, and no jump in the
 // curvature at the grid points, which with a tire's damping would be a kink in the
-// right-hand side at every grid point, where the adaptive steps were rejected). A block is a pure function of
-// (parameters, block index): each harmonic's phasor is anchored with cos/sin at the
-// block's first grid point and advanced by exact rotations inside it. So the profile is
+// right-hand side at every grid point, where the adaptive steps were rejected). A block
+// is a pure function of (parameters, block index): each harmonic's phasor is anchored
+// with cos/sin at the block's first grid point and advanced by exact rotations inside
+// it. So the profile is
 // the same whatever the order of the queries, the window length or a resume, and only a
 // few blocks are kept (kSlots, least recently used out): memory does not grow with the
 // length. Cache misses recompute into the slots allocated at construction: no query

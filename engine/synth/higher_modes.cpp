@@ -386,8 +386,8 @@ void HigherModes::convolve() {
     }
     cur_x_ = free_x_;
     const int rows = last + 1, np = nproj_ * ng_;
-    // rows2_ (w, ẇ per gear) and wts_ (the scaled derivatives', q's part and q̇'s) follow
-    // one another in memory only by construction here: two calls.
+    // rows2_ (w, ẇ per gear) and wts_ (the scaled derivatives', q's part and q̇'s) are
+    // separate arrays: a call each.
     projectRowsKernel(m_, ng_, rows2_.data(), rows, free_states_.data(), free_w_.data(), free_wd_.data());
     if (nproj_ > 2) {
       projectRowsKernel(m_, (nproj_ - 2) * ng_, wts_.data(), rows, free_states_.data(),
