@@ -250,7 +250,9 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
     binom_.resize(P + 1);
     binom_[0] = 1.0;
     for (int k = 1; k <= P; ++k) binom_[k] = binom_[k - 1] * (P + k) / k;  // C(P + k, k)
-    poly_.assign(static_cast<size_t>(ng_) * 2 * (P + 1), 0.0);
+    // Every interval of the window (n0 − 1 … n0 + window: at() keeps k there).
+    poly_.assign(static_cast<size_t>(window + 2) * ng_ * 2 * (P + 1), 0.0);
+    poly_ok_.assign(static_cast<size_t>(window + 2), 0);
     ya_.assign(P + 1, 0.0);
     yb_.assign(P + 1, 0.0);
   }
@@ -315,7 +317,10 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
 void HigherModes::setBetween(BetweenSamples between) {
   if (between == BetweenSamples::Exact && !exact_capable_)
     throw std::logic_error("HigherModes::setBetween: built for the Hermite interpolant only");
-  if (between != between_) ready_ = has_poly_ = false;
+  if (between != between_) {
+    ready_ = false;
+    dropPolynomials(0);
+  }
   between_ = between;
   order_ = between == BetweenSamples::Hermite ? 1 : exact_order_;
 }
@@ -343,7 +348,8 @@ void HigherModes::setWindow(const HigherModesState& st, const stream::Chunk& u) 
   }
   cur_x_ = st.x;
   cur_k_ = n0_ - 1;
-  has_begun_ = has_poly_ = ready_ = false;
+  has_begun_ = ready_ = false;
+  dropPolynomials(0);
   if (exact_capable_) {
     std::copy(st.x.data(), st.x.data() + 2 * m_, xs_.data());
     cached_ = 1;
@@ -471,7 +477,8 @@ void HigherModes::follow(const double* offsets, int n) {
   follow_off_.assign(offsets, offsets + n);
   curv_.assign(static_cast<size_t>(n), 0.0);
   follow_n_ = n;
-  ready_ = has_poly_ = false;
+  ready_ = false;
+  dropPolynomials(0);
 }
 
 void HigherModes::sampled(long step, const double* strut_force) {
@@ -495,7 +502,7 @@ void HigherModes::sampled(long step, const double* strut_force) {
   addResponse(known_, static_cast<int>(r), 0, follow_n_, usedColumns(), told_.data());
   known_k_ = static_cast<int>(r);
   valid_rows_ = std::min(valid_rows_, static_cast<int>(r));
-  if (has_poly_ && poly_k_ >= step - 1) has_poly_ = false;
+  dropPolynomials(r - 1);  // the intervals from sample step − 1 on: they read its row
 }
 
 void HigherModes::sweep() {
@@ -620,6 +627,7 @@ void HigherModes::beginPolynomial(long k) {
   // times the ends' Taylor polynomials, to degree P).
   const int P = order_, ni = static_cast<int>(u_.cols());
   const long r = k - (n0_ - 1);
+  double* poly = polynomial(r);
   const double* ua = &u_(inputRow(k), 0);
   const double* ub = &u_(inputRow(k + 1), 0);
   for (int g = 0; g < ng_; ++g) {
@@ -638,7 +646,7 @@ void HigherModes::beginPolynomial(long k) {
       ya_[n] = a;
       yb_[n] = n % 2 == 0 ? b : -b;
     }
-    double* c = poly_.data() + static_cast<size_t>(g) * 2 * (P + 1);
+    double* c = poly + static_cast<size_t>(g) * 2 * (P + 1);
     for (int n = 0; n <= P; ++n) {
       double sa = 0.0, sb = 0.0;
       for (int j = 0; j <= n; ++j) {
@@ -649,8 +657,11 @@ void HigherModes::beginPolynomial(long k) {
       c[P + 1 + n] = sb;
     }
   }
-  poly_k_ = k;
-  has_poly_ = true;
+  poly_ok_[static_cast<size_t>(r)] = 1;
+}
+
+void HigherModes::dropPolynomials(long from) {
+  for (size_t r = static_cast<size_t>(std::max(from, 0L)); r < poly_ok_.size(); ++r) poly_ok_[r] = 0;
 }
 
 void HigherModes::step(long k, const double* x, double* out) {
@@ -703,13 +714,15 @@ void HigherModes::dynamicAt(long k, double tau, double* w, double* wd) {
   if (order_ >= 2) {
     if (!ready_) prepare();
     if (k - (n0_ - 1) + 1 >= valid_rows_) ensureRows(static_cast<int>(k - (n0_ - 1) + 1));
-    if (!has_poly_ || poly_k_ != k) beginPolynomial(k);
+    const long r = k - (n0_ - 1);
+    if (!poly_ok_[static_cast<size_t>(r)]) beginPolynomial(k);
+    const double* poly = polynomial(r);
     const int P = order_;
     const double x = tau / dt_, y = 1.0 - x;
     double xp = 1.0, yp = 1.0;  // x^P, y^P
     for (int n = 0; n < P; ++n) xp *= x, yp *= y;
     for (int g = 0; g < ng_; ++g) {
-      const double* a = poly_.data() + static_cast<size_t>(g) * 2 * (P + 1);
+      const double* a = poly + static_cast<size_t>(g) * 2 * (P + 1);
       const double* b = a + P + 1;
       double A = a[P], dA = 0.0, B = b[P], dB = 0.0;
       for (int n = P - 1; n >= 0; --n) {

@@ -124,8 +124,12 @@ class HigherModes : public timehist::AttachmentInput {
   // samples_ for the window (Hermite or the exact polynomial): once, at the first
   // evaluation after setWindow().
   void prepare();
-  // The polynomial of interval k (the exact response's): poly_ from samples_ and u_.
+  // The polynomial of interval k (the exact response's): its slot of poly_ from samples_
+  // and u_, kept until they change (dropPolynomials).
   void beginPolynomial(long k);
+  // Interval r's slot (r = k − (n0 − 1)), and the slots from r = from on marked stale.
+  double* polynomial(long r) { return poly_.data() + static_cast<size_t>(r) * ng_ * 2 * (exact_order_ + 1); }
+  void dropPolynomials(long from);
   void sweep();  // Hermite: samples_ and last_x_ from the window's start
   // Hermite, short windows (built Exact: see impulse_): samples_ as the window's free
   // response (kept while its start state is the same) plus the inputs' convolution with
@@ -211,11 +215,13 @@ class HigherModes : public timehist::AttachmentInput {
   // input): the weights of the input at the sample and of its change over the interval.
   std::vector<double> wts_;
   Eigen::MatrixXd gin_, din_;
-  // The polynomial of interval poly_k_: per gear, a_0 … a_P then b_0 … b_P
-  // (p = (1 − x)^(P+1)·A(x) + x^(P+1)·B(1 − x), x = τ/dt); binom_[k] = C(P + k, k).
+  // The polynomial of each interval of the window, r = k − (n0 − 1) (a step's stages and
+  // the samples it covers come back to the same ones): per gear, a_0 … a_P then b_0 … b_P
+  // (p = (1 − x)^(P+1)·A(x) + x^(P+1)·B(1 − x), x = τ/dt); poly_ok_[r]: slot r is up to
+  // date; binom_[k] = C(P + k, k).
   std::vector<double> poly_, binom_, ya_, yb_;
-  long poly_k_ = 0;
-  bool has_poly_ = false, ready_ = false;
+  std::vector<char> poly_ok_;
+  bool ready_ = false;
   // Causal inputs (follow()): the offsets, the inputs they apply to (0: none), and the
   // leading rows of samples_ that are up to date with u_.
   std::vector<double> follow_off_;
