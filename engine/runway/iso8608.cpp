@@ -10,6 +10,7 @@
 
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/common/format.hpp"
+#include "taxidyn/common/vecmath.hpp"
 
 namespace taxidyn::runway {
 
@@ -254,8 +255,8 @@ ProfileSample Iso8608::sum(double x) const {
   const double g = (x - start_) * grid_per_unit_;
   // Beyond the grid's exact range (only a formula extended far off its piece, or NaN).
   if (!(std::abs(g) < kMaxGrid)) return {std::nan(""), std::nan("")};
-  const double gi = std::floor(g);
-  const auto i = static_cast<std::int64_t>(gi);
+  const std::int64_t i = vm::floorIndex(g);
+  const double gi = static_cast<double>(i);
   const std::int64_t b = floorDiv(i, kBlock);
   const auto j = static_cast<std::size_t>(i - b * kBlock);
   const Block blk = block(b);

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "taxidyn/common/hermite.hpp"
+#include "taxidyn/common/vecmath.hpp"
 
 namespace taxidyn::synth {
 
@@ -532,7 +533,7 @@ void HigherModes::commit(HigherModesState& st) {
 }
 
 long HigherModes::interval(double t, double& tau) const {
-  const long k = static_cast<long>(std::floor(t / dt_ + 1e-9));
+  const long k = vm::floorIndex(t / dt_ + 1e-9);
   tau = t - static_cast<double>(k) * dt_;
   return k;
 }

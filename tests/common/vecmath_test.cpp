@@ -216,5 +216,28 @@ TEST(VecExpCosSin, ValueDoesNotDependOnTheBatch) {
   EXPECT_EQ(mismatches, 0);
 }
 
+// floorIndex is ⌊x⌋ exactly: integers and their neighbours one ulp either side, both
+// signs, up to the 2^52 where every double is an integer, and random fractions.
+TEST(VecFloor, EqualsFloorOnIntegersTheirNeighboursAndFractions) {
+  int mismatches = 0, checked = 0;
+  auto check = [&](double x) {
+    ++checked;
+    mismatches += floorIndex(x) != static_cast<std::int64_t>(std::floor(x));
+  };
+  for (double m = 1.0; m <= 0x1p52; m *= 3.0) {
+    for (double k : {std::floor(m), std::floor(m) + 1.0}) {
+      for (double x : {k, std::nextafter(k, 0.0), std::nextafter(k, 2.0 * k + 1.0)}) {
+        check(x);
+        check(-x);
+      }
+    }
+  }
+  for (double x : {0.0, -0.0, 0x1p-1074, -0x1p-1074, 0.5, -0.5, 0x1p52, -0x1p52, 0x1p61, -0x1p61}) check(x);
+  std::mt19937_64 rng(20261225);
+  std::uniform_real_distribution<double> u(-1e7, 1e7);
+  for (int i = 0; i < 100000; ++i) check(u(rng));
+  EXPECT_EQ(mismatches, 0) << "of " << checked;
+}
+
 }  // namespace
 }  // namespace taxidyn::vm

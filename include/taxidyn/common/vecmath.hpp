@@ -21,7 +21,17 @@
 // fdlibm's kernels after a three-part Cody–Waite reduction by π/2; within 2·2^-52·e^a
 // of the exact value for |a| ≤ 708 and |b| ≤ 2^19; outside that, libm's.
 
+#include <cstdint>
+
 namespace taxidyn::vm {
+
+// ⌊x⌋ for finite |x| < 2^62, inline: std::floor is a call here (the baseline instruction
+// set has no rounding instruction; libm picks one at load time), and the sample interval
+// and the profile's grid interval are found by it at every right-hand side.
+inline std::int64_t floorIndex(double x) {
+  const auto i = static_cast<std::int64_t>(x);  // toward zero
+  return i - (static_cast<double>(i) > x ? 1 : 0);
+}
 
 // out[i] = x[i]^y[i], i < n. out must not overlap x or y.
 void pow(const double* x, const double* y, double* out, int n);
