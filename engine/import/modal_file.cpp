@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -139,7 +140,9 @@ bool isBinary(const std::string& path) {
   return path.size() > 4 && (path.ends_with(".f64") || path.ends_with(".f64.json"));
 }
 
-// Reads blocks of the .f64 file: rows × cols doubles at an offset (in doubles).
+// Reads blocks of the .f64 file: rows × cols doubles at an offset (in doubles). Rows are
+// served from a buffer read kBuffer doubles at a time (the readers go through the file
+// in order): a fine model's 1800 shape rows were a seek and a read each.
 class F64File {
  public:
   explicit F64File(const ModalFile& f) : path_(f.data) {
@@ -152,10 +155,18 @@ class F64File {
   // Row r of `b` into out (b.cols doubles), every value finite.
   void row(const ModalFile::Block& b, long r, double* out) {
     const long at = b.offset + r * b.cols;
-    if (std::fseek(file_, at * 8, SEEK_SET) != 0 ||
-        std::fread(out, 8, static_cast<size_t>(b.cols), file_) != static_cast<size_t>(b.cols))
+    if (!(at >= buf_at_ && at + b.cols <= buf_at_ + buf_n_)) {
+      const long want = std::max<long>(b.cols, kBuffer);
+      buf_.resize(static_cast<size_t>(want));
+      buf_at_ = at;
+      buf_n_ = std::fseek(file_, at * 8, SEEK_SET) != 0
+                   ? 0
+                   : static_cast<long>(std::fread(buf_.data(), 8, static_cast<size_t>(want), file_));
+    }
+    if (at + b.cols > buf_at_ + buf_n_)
       throw ConfigError(path_, "", "ends before block " + b.name + " row " + std::to_string(r) +
                                        "; expected the blocks the sidecar names (a truncated file?)");
+    std::copy_n(buf_.data() + (at - buf_at_), b.cols, out);
     for (long c = 0; c < b.cols; ++c) {
       if (!std::isfinite(out[c]))
         throw ConfigError(path_, "", "block " + b.name + " row " + std::to_string(r) + " column " + std::to_string(c) +
@@ -164,8 +175,11 @@ class F64File {
   }
 
  private:
+  static constexpr long kBuffer = 1 << 15;  // doubles (256 KiB)
   std::string path_;
   std::FILE* file_ = nullptr;
+  std::vector<double> buf_;
+  long buf_at_ = 0, buf_n_ = 0;  // the buffer's first double in the file, and how many it holds
 };
 
 ModalFile readBinaryHeader(const std::string& path) {

@@ -62,6 +62,9 @@ INSTANTIATE_TEST_SUITE_P(Configs, SaveRoundTrip,
                          ::testing::Combine(::testing::Values("reference-beam-am2.toml", "stick-demo.toml",
                                                               "three-gear-beam.toml"),
                                             ::testing::Values("model.toml", "model.f64")));
+// A fine model's binary twin (17 MB: its reader's buffer refilled some 70 times).
+INSTANTIATE_TEST_SUITE_P(Fine, SaveRoundTrip,
+                         ::testing::Combine(::testing::Values("beam600-20ch.toml"), ::testing::Values("model.f64")));
 
 // The binary twin's data is checked against its sidecar: size, finite values.
 TEST(SavedModelBadInput, BinaryDataIsCheckedAgainstItsSidecar) {
