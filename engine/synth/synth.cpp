@@ -59,8 +59,9 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
   n_ = smoothSize(2 * L);
   nc_ = n_ / 2 + 1;
   rbuf_ = static_cast<double*>(fftw_malloc(sizeof(double) * n_));
+  rbuf2_ = static_cast<double*>(fftw_malloc(sizeof(double) * n_));
   cbuf_ = newSpectrum(nc_);
-  if (!rbuf_) throw std::bad_alloc();
+  if (!rbuf_ || !rbuf2_) throw std::bad_alloc();
   fwd_ = fftw_plan_dft_r2c_1d(n_, rbuf_, cbuf_, FFTW_ESTIMATE);
   inv_ = fftw_plan_dft_c2r_1d(n_, cbuf_, rbuf_, FFTW_ESTIMATE);
   for (int i = 0; i < inputs(); ++i) uspec_.push_back(newSpectrum(nc_));
@@ -84,12 +85,9 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
   }
   for (int j = 0; j < m_; ++j) {
     if (!is_fast_[j] && p_.backend == Backend::Fft) {
-      for (int comp = 0; comp < 2; ++comp) {
-        impulseSpectrum(j, comp);
-        fftw_complex* dst = newSpectrum(nc_);
-        std::copy(&cbuf_[0][0], &cbuf_[0][0] + 2 * nc_, &dst[0][0]);
-        (comp == 0 ? hq_ : hv_).push_back(dst);
-      }
+      hq_.push_back(newSpectrum(nc_));
+      hv_.push_back(newSpectrum(nc_));
+      impulseSpectra(j, &hq_.back()[0][0], &hv_.back()[0][0]);
       continue;
     }
     hq_.push_back(nullptr);
@@ -110,10 +108,7 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
       const int cnt = std::min<int>(kBlock, static_cast<int>(fast_.size() - first));
       for (int jj = 0; jj < cnt; ++jj) {
         const int j = fast_[first + jj];
-        impulseSpectrum(j, 0);
-        std::copy(&cbuf_[0][0], &cbuf_[0][0] + 2 * nc_, hq.col(jj).data());
-        impulseSpectrum(j, 1);
-        std::copy(&cbuf_[0][0], &cbuf_[0][0] + 2 * nc_, hv.col(jj).data());
+        impulseSpectra(j, hq.col(jj).data(), hv.col(jj).data());
         for (int c = 0; c < outputs_; ++c) {
           const double cq = p_.out_q(c, j), cv = p_.out_v(c, j), ca = p_.out_a(c, j);
           for (int g = 0; g < inputs(); ++g) {
@@ -136,20 +131,25 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
   }
 }
 
-void Synth::impulseSpectrum(int j, int comp) {
+void Synth::impulseSpectra(int j, double* q, double* v) {
   // Impulse response of the discrete system: h_0 = B1, h_1 = B0 + A·B1, h_{k+1} = A·h_k,
-  // truncated at the window length (within a window nothing later is needed).
+  // truncated at the window length (within a window nothing later is needed); its q
+  // into rbuf_, its q̇ into rbuf2_ (one recurrence for both).
   const ModeRecurrence& r = rec_[j];
   Eigen::Vector2d h = r.b1;
-  for (int k = 0; k < n_; ++k) rbuf_[k] = 0.0;
+  for (int k = p_.window; k < n_; ++k) rbuf_[k] = rbuf2_[k] = 0.0;
   for (int k = 0; k < p_.window; ++k) {
-    rbuf_[k] = h(comp);
+    rbuf_[k] = h(0);
+    rbuf2_[k] = h(1);
     h = k == 0 ? Eigen::Vector2d(r.b0 + r.a * r.b1) : Eigen::Vector2d(r.a * h);
   }
-  fftw_execute_dft_r2c(fwd_, rbuf_, cbuf_);
-  for (int k = 0; k < nc_; ++k) {  // the inverse transform is unnormalized
-    cbuf_[k][0] /= n_;
-    cbuf_[k][1] /= n_;
+  for (int comp = 0; comp < 2; ++comp) {
+    fftw_execute_dft_r2c(fwd_, comp == 0 ? rbuf_ : rbuf2_, cbuf_);  // both fftw_malloc'd: the plan's alignment
+    double* out = comp == 0 ? q : v;
+    for (int k = 0; k < nc_; ++k) {  // the inverse transform is unnormalized
+      out[2 * k] = cbuf_[k][0] / n_;
+      out[2 * k + 1] = cbuf_[k][1] / n_;
+    }
   }
 }
 
@@ -195,6 +195,7 @@ Synth::~Synth() {
   if (fwd_) fftw_destroy_plan(fwd_);
   if (inv_) fftw_destroy_plan(inv_);
   fftw_free(rbuf_);
+  fftw_free(rbuf2_);
   fftw_free(cbuf_);
 }
 

@@ -94,7 +94,9 @@ class Synth {
   void inputSpectra(const stream::Chunk& u);  // uspec_ of the window's inputs
   void processFft(SynthState& st, const stream::Chunk& u, stream::Chunk& out);
   void processFast(SynthState& st, int rows, stream::Chunk& outputs);
-  void impulseSpectrum(int j, int comp);  // of q (comp 0) or q̇ (1) into cbuf_, ÷ n_
+  // Mode j's impulse response spectra of q and q̇, ÷ n_, into q and v (nc_ complex
+  // each, interleaved).
+  void impulseSpectra(int j, double* q, double* v);
   void accelerations(int rows, int every, stream::Chunk& out) const;  // rows every `every`
   void compactSlowModes();  // col_, ms_ and f_ from slow_
 
@@ -115,6 +117,7 @@ class Synth {
   int nc_ = 0;                    // n_/2 + 1 complex bins
   fftw_plan fwd_ = nullptr, inv_ = nullptr;
   double* rbuf_ = nullptr;        // n_ reals
+  double* rbuf2_ = nullptr;       // n_ reals (impulseSpectra's q̇)
   fftw_complex* cbuf_ = nullptr;  // nc_ complex
   std::vector<fftw_complex*> uspec_;  // per input, nc_ bins of its window spectrum
   std::vector<fftw_complex*> hq_, hv_;  // per mode, response spectra of q and q̇ (÷ n_); null for fast modes
