@@ -714,11 +714,25 @@ void HigherModes::dynamicAt(long k, double tau, double* w, double* wd) {
   }
   if (order_ >= 2) {
     if (!ready_) prepare();
-    if (k - (n0_ - 1) + 1 >= valid_rows_) ensureRows(static_cast<int>(k - (n0_ - 1) + 1));
     const long r = k - (n0_ - 1);
+    const int P = order_;
+    if (tau == 0.0) {
+      // On sample k (the dense output's samples, the causal pass's): the polynomial below
+      // at x = 0, operation by operation, from the interval's start alone: A = a_0 = ŵ_0,
+      // A' = a_1 = ŵ_1 + (P + 1)·ŵ_0, w = A, ẇ = ((P + 1)·(−A) + A')/dt (the same bits,
+      // without the interval's polynomial, which the samples that no stage falls beyond
+      // were the only ones to need).
+      if (r >= valid_rows_) ensureRows(static_cast<int>(r));
+      for (int g = 0; g < ng_; ++g) {
+        const double a0 = samples_(r, g), x1 = binom_[1] * a0, a1 = dt_ * samples_(r, ng_ + g) + x1;
+        w[g] = a0;
+        wd[g] = (-x1 + a1) / dt_;
+      }
+      return;
+    }
+    if (r + 1 >= valid_rows_) ensureRows(static_cast<int>(r + 1));
     if (!poly_ok_[static_cast<size_t>(r)]) beginPolynomial(k);
     const double* poly = polynomial(r);
-    const int P = order_;
     const double x = tau / dt_, y = 1.0 - x;
     double xp = 1.0, yp = 1.0;  // x^P, y^P
     for (int n = 0; n < P; ++n) xp *= x, yp *= y;
