@@ -168,6 +168,31 @@ typedef double V8 __attribute__((vector_size(64)));
 [[gnu::always_inline]] inline void load(V8& v, const double* p) { std::memcpy(&v, p, sizeof v); }
 [[gnu::always_inline]] inline void store(double* p, const V8& v) { std::memcpy(p, &v, sizeof v); }
 
+// H harmonics' terms added at every grid point of the block (value, slope, curvature
+// over kStride points), harmonic h before h + 1 at each, each lane's phasor advanced by
+// its exact rotation over kLanes points (c8, s8) after use.
+template <int H>
+[[gnu::always_inline]] inline void accumulate(int stride, double* value, double* slope, double* curv, const double* a,
+                                              const double* d, const double* e, const double* c8, const double* s8,
+                                              V8* vre, V8* vim) {
+  for (int q = 0; q < stride; q += Iso8608::kLanes) {
+    V8 v, sl, cv;
+    load(v, value + q);
+    load(sl, slope + q);
+    load(cv, curv + q);
+    for (int h = 0; h < H; ++h) {
+      v = v + a[h] * vre[h];
+      sl = sl + d[h] * vim[h];
+      cv = cv + e[h] * vre[h];
+      const V8 nr = vre[h] * c8[h] - vim[h] * s8[h], ni = vre[h] * s8[h] + vim[h] * c8[h];
+      vre[h] = nr, vim[h] = ni;
+    }
+    store(value + q, v);
+    store(slope + q, sl);
+    store(curv + q, cv);
+  }
+}
+
 }  // namespace
 
 // Block b: grid points b·kBlock + j, j = 0..kStride−1. Harmonic by harmonic (the order
@@ -184,32 +209,37 @@ void Iso8608::compute(std::int64_t b, double* coef) const {
   std::fill(value, value + 3 * kStride, 0.0);
   const double i0 = static_cast<double>(b) * kBlock;  // exact: |b·kBlock| < 2^51
   const std::size_t K = amp_.size();
-  for (std::size_t k = 0; k < K; ++k) {
-    const double theta = kTwoPi * fractionalCycles(cycles_[k], i0) + phase_[k];
-    const double rc = rot_[2 * k], rs = rot_[2 * k + 1];
-    double re[kLanes], im[kLanes];
-    re[0] = std::cos(theta);
-    im[0] = std::sin(theta);
-    for (int l = 1; l < kLanes; ++l) {
-      re[l] = re[l - 1] * rc - im[l - 1] * rs;
-      im[l] = re[l - 1] * rs + im[l - 1] * rc;
+  // kGroup harmonics a pass over the block: their phasor recurrences are independent
+  // (one alone is a chain of a multiply and an add per step, which set the pace), and
+  // each point still takes them in harmonic order, so the sums are the same.
+  constexpr int kGroup = 4;
+  for (std::size_t k0 = 0; k0 < K; k0 += kGroup) {
+    const int n = static_cast<int>(std::min<std::size_t>(kGroup, K - k0));
+    V8 vre[kGroup], vim[kGroup];
+    double a[kGroup], d[kGroup], e[kGroup], c8[kGroup], s8[kGroup];
+    for (int h = 0; h < n; ++h) {
+      const std::size_t k = k0 + h;
+      const double theta = kTwoPi * fractionalCycles(cycles_[k], i0) + phase_[k];
+      const double rc = rot_[2 * k], rs = rot_[2 * k + 1];
+      double re[kLanes], im[kLanes];
+      re[0] = std::cos(theta);
+      im[0] = std::sin(theta);
+      for (int l = 1; l < kLanes; ++l) {
+        re[l] = re[l - 1] * rc - im[l - 1] * rs;
+        im[l] = re[l - 1] * rs + im[l - 1] * rc;
+      }
+      a[h] = amp_[k];
+      d[h] = -kTwoPi * cycles_[k] * a[h];  // d/dj of a·cos(2π c j + θ), over sin
+      e[h] = kTwoPi * cycles_[k] * d[h];   // d²/dj², over cos
+      c8[h] = rot8_[2 * k], s8[h] = rot8_[2 * k + 1];
+      load(vre[h], re);
+      load(vim[h], im);
     }
-    const double a = amp_[k];
-    const double d = -kTwoPi * cycles_[k] * a;  // d/dj of a·cos(2π c j + θ), over sin
-    const double e = kTwoPi * cycles_[k] * d;  // d²/dj², over cos
-    const double c8 = rot8_[2 * k], s8 = rot8_[2 * k + 1];
-    V8 vre, vim, v, sl, cv;
-    load(vre, re);
-    load(vim, im);
-    for (int q = 0; q < kStride; q += kLanes) {
-      load(v, value + q);
-      load(sl, slope + q);
-      load(cv, curv + q);
-      store(value + q, v + a * vre);
-      store(slope + q, sl + d * vim);
-      store(curv + q, cv + e * vre);
-      const V8 nr = vre * c8 - vim * s8, ni = vre * s8 + vim * c8;
-      vre = nr, vim = ni;
+    if (n == kGroup) {
+      accumulate<kGroup>(kStride, value, slope, curv, a, d, e, c8, s8, vre, vim);
+    } else {
+      for (int h = 0; h < n; ++h)
+        accumulate<1>(kStride, value, slope, curv, a + h, d + h, e + h, c8 + h, s8 + h, vre + h, vim + h);
     }
   }
   // Each interval's quintic p(t) = Σ c_n tⁿ: p, p′, p″ at t = 0 and t = 1 the grid
