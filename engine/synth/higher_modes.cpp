@@ -318,10 +318,7 @@ HigherModes::HigherModes(Split s, double dt, int window, BetweenSamples between)
 void HigherModes::setBetween(BetweenSamples between) {
   if (between == BetweenSamples::Exact && !exact_capable_)
     throw std::logic_error("HigherModes::setBetween: built for the Hermite interpolant only");
-  if (between != between_) {
-    ready_ = false;
-    dropPolynomials(0);
-  }
+  if (between != between_) ready_ = false;
   between_ = between;
   order_ = between == BetweenSamples::Hermite ? 1 : exact_order_;
 }
@@ -350,7 +347,6 @@ void HigherModes::setWindow(const HigherModesState& st, const stream::Chunk& u) 
   cur_x_ = st.x;
   cur_k_ = n0_ - 1;
   has_begun_ = ready_ = false;
-  dropPolynomials(0);
   if (exact_capable_) {
     std::copy(st.x.data(), st.x.data() + 2 * m_, xs_.data());
     cached_ = 1;
@@ -362,6 +358,7 @@ void HigherModes::prepare() {
   if (exact_capable_) std::copy(xs_.data(), xs_.data() + 2 * m_, cur_x_.data());
   cur_k_ = n0_ - 1;
   valid_rows_ = rows_in_ + 3;  // every row (unless causal: convolve())
+  dropPolynomials(0);          // they are made from samples_, made again here
   if (impulse_.rows() > 0) {
     convolve();
   } else {
@@ -479,7 +476,6 @@ void HigherModes::follow(const double* offsets, int n) {
   curv_.assign(static_cast<size_t>(n), 0.0);
   follow_n_ = n;
   ready_ = false;
-  dropPolynomials(0);
 }
 
 void HigherModes::sampled(long step, const double* strut_force) {
