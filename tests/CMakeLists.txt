@@ -4,52 +4,33 @@ include(GoogleTest)
 set(TAXIDYN_TEST_TMPDIR ${CMAKE_BINARY_DIR}/test-tmp)
 file(MAKE_DIRECTORY ${TAXIDYN_TEST_TMPDIR})
 
-# One test executable per stage: tests/<stage>/*_test.cpp.
-function(taxidyn_test stage)
-  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/*_test.cpp)
-  if(_src)
-    add_executable(test_${stage} ${_src})
-    target_link_libraries(test_${stage} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
-    target_include_directories(test_${stage} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-    target_compile_definitions(test_${stage} PRIVATE
-      TAXIDYN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-      TAXIDYN_BINARY="$<TARGET_FILE:taxidyn>")
-    # Scratch directories (::testing::TempDir()) under this build tree, not /tmp: two
-    # build trees (worktrees) testing at once would otherwise share, empty and remove
-    # each other's (support/cli_helpers.hpp scratchDir names them by test only).
-    gtest_discover_tests(test_${stage} DISCOVERY_TIMEOUT 120
-      PROPERTIES TIMEOUT 900 ENVIRONMENT "TEST_TMPDIR=${TAXIDYN_TEST_TMPDIR}")
-  endif()
-endfunction()
-
-taxidyn_test(common taxidyn_common)
-taxidyn_test(structure taxidyn_structure)
-taxidyn_test(runway taxidyn_runway taxidyn_fftw3)  # FFTW: the ISO 8608 test's Welch estimate
-if(TARGET test_runway)
-  target_include_directories(test_runway PRIVATE ${PROJECT_SOURCE_DIR}/engine/runway)  # iso8608.hpp, sampled_table.hpp
-endif()
-taxidyn_test(gear taxidyn_gear)
-taxidyn_test(loads taxidyn_loads taxidyn_run)
-taxidyn_test(timehist taxidyn_timehist taxidyn_run)
-taxidyn_test(stream taxidyn_stream)
-taxidyn_test(synth taxidyn_synth taxidyn_run)
-taxidyn_test(config taxidyn_config)
-taxidyn_test(import taxidyn_import taxidyn_run)
-if(TARGET test_import)
-  add_dependencies(test_import taxidyn)
-endif()
-if(TARGET test_config)
-  target_include_directories(test_config PRIVATE ${PROJECT_SOURCE_DIR}/engine/config)  # toml_guard.hpp
-endif()
-taxidyn_test(run taxidyn_run)
-taxidyn_test(sweep taxidyn_sweep nlohmann_json::nlohmann_json)
-if(TARGET test_sweep)
-  add_dependencies(test_sweep taxidyn)
-endif()
-taxidyn_test(cli taxidyn_run nlohmann_json::nlohmann_json)
-if(TARGET test_cli)
-  add_dependencies(test_cli taxidyn)
-endif()
+# One test executable for every stage's tests (tests/<stage>/*_test.cpp): in Release
+# each executable's link-time optimization compiles again all the engine code it uses,
+# and with one executable per stage those twelve links were a third of a Release
+# build's CPU (346 s; test_run's link alone 55 s). ctest runs each test in a
+# process of its own, as before.
+set(_stages common structure runway gear loads timehist stream synth config import run sweep cli)
+set(_src)
+foreach(_stage ${_stages})
+  file(GLOB _stage_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${_stage}/*_test.cpp)
+  list(APPEND _src ${_stage_src})
+endforeach()
+# The counting operator new (support/alloc_counter.cpp) is defined once, for all.
+add_executable(taxidyn_tests ${_src} support/alloc_counter.cpp)
+target_link_libraries(taxidyn_tests PRIVATE taxidyn_sweep taxidyn_run taxidyn_fftw3  # FFTW: the ISO 8608 test's Welch estimate
+                      nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+target_include_directories(taxidyn_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+  ${PROJECT_SOURCE_DIR}/engine/runway   # iso8608.hpp, sampled_table.hpp
+  ${PROJECT_SOURCE_DIR}/engine/config)  # toml_guard.hpp
+target_compile_definitions(taxidyn_tests PRIVATE
+  TAXIDYN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  TAXIDYN_BINARY="$<TARGET_FILE:taxidyn>")
+add_dependencies(taxidyn_tests taxidyn)  # the command-line tests run it
+# Scratch directories (::testing::TempDir()) under this build tree, not /tmp: two
+# build trees (worktrees) testing at once would otherwise share, empty and remove
+# each other's (support/cli_helpers.hpp scratchDir names them by test only).
+gtest_discover_tests(taxidyn_tests DISCOVERY_TIMEOUT 120
+  PROPERTIES TIMEOUT 900 ENVIRONMENT "TEST_TMPDIR=${TAXIDYN_TEST_TMPDIR}")
 
 # The verification study's reduced set (tools/study --quick): asserts the source study's
 # claims that must keep holding; writes its report to the build tree, never to docs/.

@@ -12,7 +12,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "support/alloc_counts.hpp"  // the counting operator new is hybrid_test.cpp's
+#include "support/alloc_counts.hpp"  // the counting operator new: support/alloc_counter.cpp
 #include "support/run_helpers.hpp"
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/run/checkpoint.hpp"

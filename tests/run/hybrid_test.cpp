@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "support/alloc_counter.hpp"  // this executable's one includer: defines operator new
+#include "support/alloc_counts.hpp"  // the counting operator new: support/alloc_counter.cpp
 #include "support/run_helpers.hpp"
 #include "taxidyn/common/error.hpp"
 

@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-#include "support/alloc_counts.hpp"  // the counting operator new is hybrid_test.cpp's
+#include "support/alloc_counts.hpp"  // the counting operator new: support/alloc_counter.cpp
 #include "support/run_helpers.hpp"
 #include "taxidyn/run/checkpoint.hpp"
 #include "taxidyn/run/driver.hpp"

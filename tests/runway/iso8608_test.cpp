@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "support/alloc_counter.hpp"  // defines operator new: this is test_runway's only includer
+#include "support/alloc_counts.hpp"  // the counting operator new: support/alloc_counter.cpp
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/runway/profile.hpp"
 

@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "support/alloc_counts.hpp"  // the counting operator new is iso8608_test.cpp's
+#include "support/alloc_counts.hpp"  // the counting operator new: support/alloc_counter.cpp
 #include "taxidyn/common/error.hpp"
 #include "taxidyn/runway/profile.hpp"
 

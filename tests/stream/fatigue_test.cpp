@@ -14,7 +14,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "support/alloc_counts.hpp"  // the counting operator new is sink_test.cpp's
+#include "support/alloc_counts.hpp"  // the counting operator new: support/alloc_counter.cpp
 #include "support/fatigue_reference.hpp"
 #include "taxidyn/stream/fatigue.hpp"
 

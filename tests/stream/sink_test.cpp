@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "support/alloc_counter.hpp"  // this executable's one includer: defines operator new
+#include "support/alloc_counts.hpp"  // the counting operator new: support/alloc_counter.cpp
 #include "support/cli_helpers.hpp"
 #include "support/special_files.hpp"
 #include "taxidyn/common/error.hpp"

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <string>
 
-#include "support/alloc_counts.hpp"  // the counting operator new is sink_test.cpp's
+#include "support/alloc_counts.hpp"  // the counting operator new: support/alloc_counter.cpp
 #include "taxidyn/stream/summary.hpp"
 
 using namespace taxidyn;

@@ -1,4 +1,3 @@
-#pragma once
 // Counts calls of the global operator new while armed, for the tests that a steady
 // state does not allocate:
 //
@@ -8,13 +7,8 @@
 //   taxidyn::testing::g_count = false;
 //   EXPECT_EQ(taxidyn::testing::g_news.load(), 0);
 //
-// This header DEFINES the replacement global operator new and operator delete, which
-// may be defined only once in a program: include it in exactly one .cpp of a test
-// executable (today tests/run/hybrid_test.cpp in test_run, tests/stream/sink_test.cpp
-// in test_stream, tests/runway/iso8608_test.cpp in test_runway and
-// tests/synth/interval_response_test.cpp in test_synth). A second includer in the same executable fails to link with a
-// multiple definition of operator new.
-// Other files of the same executable read the counters through alloc_counts.hpp.
+// This file DEFINES the replacement global operator new and operator delete for the
+// test executable; the test files read the counters through alloc_counts.hpp.
 #include <cstddef>
 #include <cstdlib>
 #include <new>

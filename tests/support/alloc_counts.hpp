@@ -1,7 +1,6 @@
 #pragma once
-// The counters of alloc_counter.hpp without its operator new: for the other test files
-// of an executable whose one alloc_counter.hpp includer defines the counting operator new
-// (test_run: tests/run/hybrid_test.cpp).
+// The counters of the counting operator new (support/alloc_counter.cpp, which defines it
+// for the test executable).
 #include <atomic>
 
 namespace taxidyn::testing {

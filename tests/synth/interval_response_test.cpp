@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "support/alloc_counter.hpp"  // defines operator new: this is test_synth's only includer
+#include "support/alloc_counts.hpp"  // the counting operator new: support/alloc_counter.cpp
 #include "taxidyn/synth/interval_response.hpp"
 #include "taxidyn/synth/mode_recurrence.hpp"
 
