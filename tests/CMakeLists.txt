@@ -9,12 +9,7 @@ file(MAKE_DIRECTORY ${TAXIDYN_TEST_TMPDIR})
 # and with one executable per stage those twelve links were a third of a Release
 # build's CPU (346 s; test_run's link alone 55 s). ctest runs each test in a
 # process of its own, as before.
-set(_stages common structure runway gear loads timehist stream synth config import run sweep cli)
-set(_src)
-foreach(_stage ${_stages})
-  file(GLOB _stage_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${_stage}/*_test.cpp)
-  list(APPEND _src ${_stage_src})
-endforeach()
+file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_test.cpp)
 # The counting operator new (support/alloc_counter.cpp) is defined once, for all.
 add_executable(taxidyn_tests ${_src} support/alloc_counter.cpp)
 target_link_libraries(taxidyn_tests PRIVATE taxidyn_sweep taxidyn_run taxidyn_fftw3  # FFTW: the ISO 8608 test's Welch estimate
