@@ -4,7 +4,9 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -159,9 +161,10 @@ class F64File {
       const long want = std::max<long>(b.cols, kBuffer);
       buf_.resize(static_cast<size_t>(want));
       buf_at_ = at;
-      buf_n_ = std::fseek(file_, at * 8, SEEK_SET) != 0
-                   ? 0
-                   : static_cast<long>(std::fread(buf_.data(), 8, static_cast<size_t>(want), file_));
+      buf_n_ = 0;
+      if (std::fseek(file_, at * 8, SEEK_SET) != 0) ioFailure("cannot seek to", b, r);
+      buf_n_ = static_cast<long>(std::fread(buf_.data(), 8, static_cast<size_t>(want), file_));
+      if (std::ferror(file_)) ioFailure("cannot read", b, r);
     }
     if (at + b.cols > buf_at_ + buf_n_)
       throw ConfigError(path_, "", "ends before block " + b.name + " row " + std::to_string(r) +
@@ -175,6 +178,12 @@ class F64File {
   }
 
  private:
+  // A failed seek or read is not a short file: it says so, with the system's reason.
+  [[noreturn]] void ioFailure(const char* what, const ModalFile::Block& b, long r) const {
+    const int e = errno;
+    throw ConfigError(path_, "", std::string(what) + " block " + b.name + " row " + std::to_string(r) + ": " +
+                                     std::strerror(e) + "; expected a readable regular file");
+  }
   static constexpr long kBuffer = 1 << 15;  // doubles (256 KiB)
   std::string path_;
   std::FILE* file_ = nullptr;

@@ -242,20 +242,9 @@ Welch::Welch(int channels, int segment, double dt) : channels_(channels), n_(seg
   }
   buf_.assign(static_cast<size_t>(channels_) * n_, 0.0);
   acc_.assign(static_cast<size_t>(channels_) * bins(), 0.0);
-  rbuf_ = static_cast<double*>(fftw_malloc(sizeof(double) * n_));
-  cbuf_ = static_cast<fftw_complex*>(fftw_malloc(sizeof(fftw_complex) * bins()));
-  if (!rbuf_ || !cbuf_) {
-    fftw_free(rbuf_);
-    fftw_free(cbuf_);
-    throw std::bad_alloc();
-  }
-  plan_ = fftw_plan_dft_r2c_1d(n_, rbuf_, cbuf_, FFTW_ESTIMATE);
-}
-
-Welch::~Welch() {
-  if (plan_) fftw_destroy_plan(plan_);
-  fftw_free(rbuf_);
-  fftw_free(cbuf_);
+  rbuf_ = fftwArray<double>(n_);
+  cbuf_ = fftwArray<fftw_complex>(bins());
+  plan_ = fftwPlan(fftw_plan_dft_r2c_1d(n_, rbuf_.get(), cbuf_.get(), FFTW_ESTIMATE), "Welch segment's transform");
 }
 
 void Welch::add(const double* row) {
@@ -271,7 +260,7 @@ void Welch::segmentDone() {
     for (int i = 0; i < n_; ++i) mean += x[i];
     mean /= n_;
     for (int i = 0; i < n_; ++i) rbuf_[i] = (x[i] - mean) * window_[i];
-    fftw_execute_dft_r2c(plan_, rbuf_, cbuf_);
+    fftw_execute_dft_r2c(plan_.get(), rbuf_.get(), cbuf_.get());
     double* a = acc_.data() + static_cast<size_t>(c) * nb;
     for (int k = 0; k < nb; ++k) a[k] += cbuf_[k][0] * cbuf_[k][0] + cbuf_[k][1] * cbuf_[k][1];
     std::copy(x + half, x + n_, x);  // the second half starts the next segment

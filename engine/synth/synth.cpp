@@ -33,12 +33,6 @@ int smoothSize(int n) {
   }
 }
 
-fftw_complex* newSpectrum(int n) {
-  auto* p = static_cast<fftw_complex*>(fftw_malloc(sizeof(fftw_complex) * n));
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-
 }  // namespace
 
 Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.size())) {
@@ -58,13 +52,12 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
   const int L = p_.window;
   n_ = smoothSize(2 * L);
   nc_ = n_ / 2 + 1;
-  rbuf_ = static_cast<double*>(fftw_malloc(sizeof(double) * n_));
-  rbuf2_ = static_cast<double*>(fftw_malloc(sizeof(double) * n_));
-  cbuf_ = newSpectrum(nc_);
-  if (!rbuf_ || !rbuf2_) throw std::bad_alloc();
-  fwd_ = fftw_plan_dft_r2c_1d(n_, rbuf_, cbuf_, FFTW_ESTIMATE);
-  inv_ = fftw_plan_dft_c2r_1d(n_, cbuf_, rbuf_, FFTW_ESTIMATE);
-  for (int i = 0; i < inputs(); ++i) uspec_.push_back(newSpectrum(nc_));
+  rbuf_ = fftwArray<double>(n_);
+  rbuf2_ = fftwArray<double>(n_);
+  cbuf_ = fftwArray<fftw_complex>(nc_);
+  fwd_ = fftwPlan(fftw_plan_dft_r2c_1d(n_, rbuf_.get(), cbuf_.get(), FFTW_ESTIMATE), "synthesis's forward transform");
+  inv_ = fftwPlan(fftw_plan_dft_c2r_1d(n_, cbuf_.get(), rbuf_.get(), FFTW_ESTIMATE), "synthesis's inverse transform");
+  for (int i = 0; i < inputs(); ++i) uspec_.push_back(fftwArray<fftw_complex>(nc_));
 
   // Modes that decay within a window go into transfer functions (outputs given).
   outputs_ = static_cast<int>(p_.out_q.rows());
@@ -80,13 +73,13 @@ Synth::Synth(SynthParams p) : p_(std::move(p)), m_(static_cast<int>(p_.omega.siz
   }
   compactSlowModes();
   for (int k = 0; k < outputs_ * inputs(); ++k) {
-    tf_.push_back(newSpectrum(nc_));
+    tf_.push_back(fftwArray<fftw_complex>(nc_));
     for (int b = 0; b < nc_; ++b) tf_.back()[b][0] = tf_.back()[b][1] = 0.0;
   }
   for (int j = 0; j < m_; ++j) {
     if (!is_fast_[j] && p_.backend == Backend::Fft) {
-      hq_.push_back(newSpectrum(nc_));
-      hv_.push_back(newSpectrum(nc_));
+      hq_.push_back(fftwArray<fftw_complex>(nc_));
+      hv_.push_back(fftwArray<fftw_complex>(nc_));
       impulseSpectra(j, &hq_.back()[0][0], &hv_.back()[0][0]);
       continue;
     }
@@ -144,7 +137,7 @@ void Synth::impulseSpectra(int j, double* q, double* v) {
     h = k == 0 ? Eigen::Vector2d(r.b0 + r.a * r.b1) : Eigen::Vector2d(r.a * h);
   }
   for (int comp = 0; comp < 2; ++comp) {
-    fftw_execute_dft_r2c(fwd_, comp == 0 ? rbuf_ : rbuf2_, cbuf_);  // both fftw_malloc'd: the plan's alignment
+    fftw_execute_dft_r2c(fwd_.get(), comp == 0 ? rbuf_.get() : rbuf2_.get(), cbuf_.get());  // both fftw_malloc'd: the plan's alignment
     double* out = comp == 0 ? q : v;
     for (int k = 0; k < nc_; ++k) {  // the inverse transform is unnormalized
       out[2 * k] = cbuf_[k][0] / n_;
@@ -186,17 +179,6 @@ void Synth::compactSlowModes() {
     for (int k = 0; k < kStepCoefficients; ++k) coef_[(b * kStepCoefficients + k) * kLanes + l] = v[k];
     for (int g = 0; g < ni; ++g) pb_[(b * ni + g) * kLanes + l] = pc_[static_cast<size_t>(g) * ms_ + c];
   }
-}
-
-Synth::~Synth() {
-  for (auto* v : {&uspec_, &hq_, &hv_, &tf_}) {
-    for (fftw_complex* s : *v) fftw_free(s);
-  }
-  if (fwd_) fftw_destroy_plan(fwd_);
-  if (inv_) fftw_destroy_plan(inv_);
-  fftw_free(rbuf_);
-  fftw_free(rbuf2_);
-  fftw_free(cbuf_);
 }
 
 SynthState Synth::initialState() const {
@@ -427,7 +409,7 @@ void Synth::inputSpectra(const stream::Chunk& u) {
   for (int g = 0; g < inputs(); ++g) {
     for (int i = 0; i < u.rows; ++i) rbuf_[i] = u.data(i, g);
     for (int i = u.rows; i < n_; ++i) rbuf_[i] = 0.0;
-    fftw_execute_dft_r2c(fwd_, rbuf_, uspec_[g]);
+    fftw_execute_dft_r2c(fwd_.get(), rbuf_.get(), uspec_[g].get());
   }
 }
 
@@ -442,7 +424,7 @@ void Synth::processFft(SynthState& st, const stream::Chunk& u, stream::Chunk& ou
                                            : Eigen::Vector2d(-r.b1 * f_(0, col_[j]));
     for (int comp = 0; comp < 2; ++comp) {
       // Zero-state response: modal force spectrum times the response spectrum.
-      const fftw_complex* h = comp == 0 ? hq_[j] : hv_[j];
+      const fftw_complex* h = comp == 0 ? hq_[j].get() : hv_[j].get();
       for (int k = 0; k < nc_; ++k) {
         double fr = 0.0, fi = 0.0;
         for (int g = 0; g < ni; ++g) {
@@ -452,7 +434,7 @@ void Synth::processFft(SynthState& st, const stream::Chunk& u, stream::Chunk& ou
         cbuf_[k][0] = h[k][0] * fr - h[k][1] * fi;
         cbuf_[k][1] = h[k][0] * fi + h[k][1] * fr;
       }
-      fftw_execute_dft_c2r(inv_, cbuf_, rbuf_);
+      fftw_execute_dft_c2r(inv_.get(), cbuf_.get(), rbuf_.get());
       Eigen::Vector2d xf = x0;
       const int col = comp * ms_ + col_[j];
       for (int i = 0; i < rows; ++i) {
@@ -480,7 +462,7 @@ void Synth::processFast(SynthState& st, int rows, stream::Chunk& outputs) {
       cbuf_[b][0] = yr;
       cbuf_[b][1] = yi;
     }
-    fftw_execute_dft_c2r(inv_, cbuf_, rbuf_);
+    fftw_execute_dft_c2r(inv_.get(), cbuf_.get(), rbuf_.get());
     // Overlap-add: earlier windows' tail plus this one; keep what falls beyond.
     for (int i = 0; i < rows; ++i) outputs.data(i, c) = rbuf_[i] + st.tail(i, c);
     for (int i = 0; i < L; ++i) {

@@ -24,13 +24,12 @@
 //   often it did (residueOverflows(): 0 means the counts are ASTM's).
 // - Welch: exact sums of the periodograms of the complete segments (a trailing part
 //   shorter than a segment is not used).
-#include <fftw3.h>
-
 #include <cstddef>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "taxidyn/common/fftw.hpp"
 #include "taxidyn/stream/chunk.hpp"
 
 namespace taxidyn::stream {
@@ -142,7 +141,6 @@ struct WelchState {
 class Welch {
  public:
   Welch(int channels, int segment, double dt);
-  ~Welch();
   Welch(const Welch&) = delete;
   Welch& operator=(const Welch&) = delete;
 
@@ -166,9 +164,9 @@ class Welch {
   int fill_ = 0;
   std::vector<double> acc_;    // channels × bins, Σ |X_k|² over the segments
   long segments_ = 0;
-  double* rbuf_ = nullptr;
-  fftw_complex* cbuf_ = nullptr;
-  fftw_plan plan_ = nullptr;
+  FftwArray<double> rbuf_;
+  FftwArray<fftw_complex> cbuf_;
+  FftwPlan plan_;  // on rbuf_ and cbuf_ (destroyed before them)
 };
 
 // What the fatigue outputs are made of, per channel of the stream.

@@ -2,12 +2,11 @@
 // Exact windowed modal synthesis (architecture: "Exact windowed synthesis"): the
 // linear response of m modes to input forces known at the samples, one window at a
 // time, by the plain recurrence or by FFT convolution with a carried state.
-#include <fftw3.h>
-
 #include <Eigen/Dense>
 #include <cmath>
 #include <vector>
 
+#include "taxidyn/common/fftw.hpp"
 #include "taxidyn/common/modal_equation.hpp"
 #include "taxidyn/stream/chunk.hpp"
 #include "taxidyn/synth/mode_recurrence.hpp"
@@ -60,7 +59,6 @@ struct SynthState {
 class Synth {
  public:
   explicit Synth(SynthParams p);
-  ~Synth();
   Synth(const Synth&) = delete;
   Synth& operator=(const Synth&) = delete;
 
@@ -115,18 +113,19 @@ class Synth {
   // responses (FFT: of the slow modes too).
   int n_ = 0;
   int nc_ = 0;                    // n_/2 + 1 complex bins
-  fftw_plan fwd_ = nullptr, inv_ = nullptr;
-  double* rbuf_ = nullptr;        // n_ reals
-  double* rbuf2_ = nullptr;       // n_ reals (impulseSpectra's q̇)
-  fftw_complex* cbuf_ = nullptr;  // nc_ complex
-  std::vector<fftw_complex*> uspec_;  // per input, nc_ bins of its window spectrum
-  std::vector<fftw_complex*> hq_, hv_;  // per mode, response spectra of q and q̇ (÷ n_); null for fast modes
+  // The buffers before the plans made on them (destroyed after them).
+  FftwArray<double> rbuf_;        // n_ reals
+  FftwArray<double> rbuf2_;       // n_ reals (impulseSpectra's q̇)
+  FftwArray<fftw_complex> cbuf_;  // nc_ complex
+  FftwPlan fwd_, inv_;
+  std::vector<FftwArray<fftw_complex>> uspec_;  // per input, nc_ bins of its window spectrum
+  std::vector<FftwArray<fftw_complex>> hq_, hv_;  // per mode, response spectra of q and q̇ (÷ n_); null for fast modes
   std::vector<int> fast_;                // modes in the transfer functions
   std::vector<char> is_fast_;            // per mode
   std::vector<int> slow_;                // the other modes, carried as modal outputs
   std::vector<int> col_;                 // per mode: its column among slow_, −1 if fast
   int ms_ = 0;                           // slow_.size()
-  std::vector<fftw_complex*> tf_;        // per (output, input): Σ_fast transfer spectra
+  std::vector<FftwArray<fftw_complex>> tf_;  // per (output, input): Σ_fast transfer spectra
   int outputs_ = 0;
 };
 
