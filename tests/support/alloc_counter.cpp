@@ -18,6 +18,9 @@
 void* operator new(std::size_t n) {
   if (taxidyn::testing::g_count.load(std::memory_order_relaxed))
     taxidyn::testing::g_news.fetch_add(1, std::memory_order_relaxed);
+  if (taxidyn::testing::g_fail_in.load(std::memory_order_relaxed) > 0 &&
+      taxidyn::testing::g_fail_in.fetch_sub(1, std::memory_order_relaxed) == 1)
+    throw std::bad_alloc();
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }

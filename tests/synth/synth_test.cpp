@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
+#include <new>
 #include <random>
 
+#include "support/alloc_counts.hpp"  // the counting operator new: support/alloc_counter.cpp
 #include "taxidyn/synth/synth.hpp"
 
 using namespace taxidyn;
@@ -323,4 +326,42 @@ TEST(Synth, SplitWithEveryModeFastIsTheFftPath) {
   const stream::RowMatrix split = run(Backend::Split), fft = run(Backend::Fft);
   EXPECT_EQ(split, fft);
   EXPECT_GT(split.cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(Synth, AnAllocationFailingAnywhereInTheConstructorLeavesTheNextRunTheSame) {
+  // The FFT and split constructors allocate FFTW's buffers and plans between the
+  // standard containers' allocations. Each of those operator new calls in turn throws
+  // std::bad_alloc: the constructor passes it on, and what it had made is freed (the
+  // sanitizer build's leak check fails the test otherwise). A construction after all
+  // of them synthesizes bit for bit what the first one did.
+  const int window = 64, n = 300;
+  for (Backend be : {Backend::Fft, Backend::Split}) {
+    synth::SynthParams p = testModes(be, window);
+    const int m = static_cast<int>(p.omega.size());
+    p.out_q = Eigen::MatrixXd::Ones(2, m);
+    p.out_v = Eigen::MatrixXd::Constant(2, m, 1e-3);
+    p.out_a = Eigen::MatrixXd::Constant(2, m, 1e-6);
+    OutputsRun a;
+    long news = 0;
+    {
+      taxidyn::testing::g_news = 0;
+      taxidyn::testing::g_count = true;
+      synth::Synth first(p);
+      taxidyn::testing::g_count = false;
+      news = taxidyn::testing::g_news.load();
+      ASSERT_FALSE(first.fastModes().empty()) << synth::backendName(be);
+      a = synthesizeWithOutputs(first, p, n, 2, 9);
+    }
+    ASSERT_GT(news, 5) << synth::backendName(be);
+    for (long k = 1; k <= news; ++k) {
+      taxidyn::testing::g_fail_in = k;
+      EXPECT_THROW(synth::Synth s(p), std::bad_alloc) << synth::backendName(be) << ": allocation " << k << " of " << news;
+      taxidyn::testing::g_fail_in = 0;
+    }
+    synth::Synth again(p);
+    const OutputsRun b = synthesizeWithOutputs(again, p, n, 2, 9);
+    EXPECT_EQ(a.modal, b.modal) << synth::backendName(be);
+    EXPECT_EQ(a.outputs, b.outputs) << synth::backendName(be);
+    EXPECT_GT(a.outputs.cwiseAbs().maxCoeff(), 0.0);
+  }
 }
