@@ -216,8 +216,9 @@ inline Decimal toDecimal(u64 c, int q) {
   return withoutTrailingZeros(d, k + static_cast<int>(shorter), k + 16 + (sd >= kPowers10[16]));
 }
 
+#if !defined(__SSE2__)
 // Digits: x < 10^8 as eight ASCII digits in a word (leading zeros kept), the first in
-// the lowest byte; or x < 10^16 as sixteen, stored.
+// the lowest byte (the portable path of storeSixteenDigits below).
 inline u64 eightDigits(u64 x) {
   // Two 32-bit lanes of four digits, four 16-bit lanes of two, eight bytes of one:
   // q/100 is (q·10486) >> 20 for q < 10^4 and q/10 is (q·103) >> 10 for q < 100.
@@ -228,6 +229,7 @@ inline u64 eightDigits(u64 x) {
   v = tens | ((v - tens * 10) << 8);
   return v | 0x3030303030303030ULL;
 }
+#endif
 
 inline void store8(char* d, u64 w) { std::memcpy(d, &w, 8); }
 inline void store4(char* d, u32 w) { std::memcpy(d, &w, 4); }
