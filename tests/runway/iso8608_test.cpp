@@ -4,10 +4,10 @@
 // exact sum, no allocation once warm, memory independent of the length.
 #include "iso8608.hpp"  // engine/runway, internal
 
-#include <fftw3.h>
 #include <gtest/gtest.h>
 
 #include "support/config_error.hpp"
+#include "taxidyn/common/fftw.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -67,19 +67,16 @@ std::vector<double> welch(const std::vector<double>& r, int n, double dx) {
     window[static_cast<std::size_t>(j)] = 0.5 * (1 - std::cos(2 * std::numbers::pi * j / n));
     w2 += window[static_cast<std::size_t>(j)] * window[static_cast<std::size_t>(j)];
   }
-  double* in = fftw_alloc_real(static_cast<std::size_t>(n));
-  fftw_complex* out = fftw_alloc_complex(static_cast<std::size_t>(n / 2 + 1));
-  fftw_plan plan = fftw_plan_dft_r2c_1d(n, in, out, FFTW_ESTIMATE);
+  const auto in = taxidyn::fftwArray<double>(static_cast<std::size_t>(n));
+  const auto out = taxidyn::fftwArray<fftw_complex>(static_cast<std::size_t>(n / 2 + 1));
+  const taxidyn::FftwPlan plan = taxidyn::fftwPlan(fftw_plan_dft_r2c_1d(n, in.get(), out.get(), FFTW_ESTIMATE), "test's Welch transform");
   int segments = 0;
   for (std::size_t s = 0; s + static_cast<std::size_t>(n) <= r.size(); s += static_cast<std::size_t>(n / 2)) {
     for (int j = 0; j < n; ++j) in[j] = r[s + static_cast<std::size_t>(j)] * window[static_cast<std::size_t>(j)];
-    fftw_execute(plan);
+    fftw_execute(plan.get());
     for (int m = 0; m <= n / 2; ++m) psd[static_cast<std::size_t>(m)] += out[m][0] * out[m][0] + out[m][1] * out[m][1];
     ++segments;
   }
-  fftw_destroy_plan(plan);
-  fftw_free(in);
-  fftw_free(out);
   // |X|²·dx/Σw² is the two-sided density; one-sided doubles it (except DC and Nyquist).
   for (int m = 0; m <= n / 2; ++m)
     psd[static_cast<std::size_t>(m)] *= (m == 0 || m == n / 2 ? 1.0 : 2.0) * dx / (w2 * segments);
